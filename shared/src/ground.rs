@@ -1,0 +1,547 @@
+//! Grounding: from the lifted model to a task over numbered facts and actions.
+//!
+//! The grounder explores the delete relaxation from the initial state, the way Fast Downward's
+//! translator does with its Datalog program, but directly: a queue of newly reached atoms
+//! drives instantiation. When an atom `f` is taken from the queue, every schema precondition
+//! that unifies with `f` seeds a partial binding, which is completed by joining the schema's
+//! other positive preconditions against all atoms reached so far. An action is therefore found
+//! when its *last* precondition atom is dequeued, and every action found is relaxed-reachable.
+//!
+//! Predicates that no schema adds or deletes are *static*: their atoms are read from `:init`,
+//! evaluated during grounding (negative static preconditions exactly), and removed from the
+//! result. The output keeps only fluent facts; |F| and |A| below are the paper's Table 3 sizes.
+//!
+//! Further reductions, each counted in [`GroundStats`]: a delete of an atom that is also added
+//! is dropped (PDDL applies deletes first); negative preconditions and deletes of atoms that are
+//! never reachable are dropped (always true / no-ops); actions that change nothing are dropped;
+//! and of actions with identical preconditions and effects only the first is kept.
+
+use crate::pddl::{Arg, LiftedAtom, LiftedTask, ObjectId, Schema};
+use rustc_hash::{FxHashMap, FxHashSet};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// A ground action over fact indices. All lists are sorted and free of duplicates.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GroundAction {
+    /// `(schema arg …)`, as written in plans.
+    pub name: String,
+    pub schema: u32,
+    pub args: Vec<ObjectId>,
+    pub pre: Vec<u32>,
+    pub pre_neg: Vec<u32>,
+    pub add: Vec<u32>,
+    pub del: Vec<u32>,
+    pub cost: u32,
+}
+
+/// Sizes and reductions of one grounding.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GroundStats {
+    pub schemas: usize,
+    pub objects: usize,
+    /// Atoms of static predicates in `:init`.
+    pub static_atoms: usize,
+    /// |F|: relaxed-reachable fluent facts.
+    pub facts: usize,
+    /// |A|: ground actions after every reduction.
+    pub actions: usize,
+    pub duplicate_actions_removed: usize,
+    pub noop_actions_removed: usize,
+    pub seconds: f64,
+}
+
+/// A grounded task: plain data that owns everything, so it can be sent to other processes.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct GroundTask {
+    pub domain: String,
+    pub problem: String,
+    /// Fact names such as `(on a b)`, by index.
+    pub facts: Vec<String>,
+    pub actions: Vec<GroundAction>,
+    /// True facts of the initial state, sorted.
+    pub init: Vec<u32>,
+    /// Facts that must hold at the end, sorted.
+    pub goal: Vec<u32>,
+    /// Facts that must not hold at the end, sorted.
+    pub goal_neg: Vec<u32>,
+    /// Why no plan can exist, when grounding already proves it.
+    pub unsolvable: Option<String>,
+    pub stats: GroundStats,
+}
+
+impl GroundTask {
+    /// Index of the action with this name (`(stack a b)`), if grounded.
+    pub fn action_by_name(&self, name: &str) -> Option<u32> {
+        self.actions
+            .iter()
+            .position(|a| a.name == name)
+            .map(|i| i as u32)
+    }
+
+    /// Index of the fact with this name (`(on a b)`), if reachable.
+    pub fn fact_by_name(&self, name: &str) -> Option<u32> {
+        self.facts.iter().position(|f| f == name).map(|i| i as u32)
+    }
+
+    /// Simulates a sequence of action indices from the initial state; returns the index of the
+    /// first inapplicable step, or `Ok(final state)` as a sorted fact list.
+    ///
+    /// ```
+    /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+    /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p) (q)) (:action a :parameters () :precondition (p) :effect (and (q) (not (p)))))");
+    /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (q)))");
+    /// let task = ground(&parse_task(&d, &p).unwrap().0);
+    /// let end = task.simulate(&[0]).unwrap();
+    /// assert!(task.is_goal(&end));
+    /// assert_eq!(task.simulate(&[0, 0]), Err(1));
+    /// ```
+    pub fn simulate(&self, plan: &[u32]) -> Result<Vec<u32>, usize> {
+        let mut state: FxHashSet<u32> = self.init.iter().copied().collect();
+        for (i, &a) in plan.iter().enumerate() {
+            let a = &self.actions[a as usize];
+            if !a.pre.iter().all(|f| state.contains(f))
+                || a.pre_neg.iter().any(|f| state.contains(f))
+            {
+                return Err(i);
+            }
+            for f in &a.del {
+                state.remove(f);
+            }
+            state.extend(a.add.iter().copied());
+        }
+        let mut v: Vec<u32> = state.into_iter().collect();
+        v.sort_unstable();
+        Ok(v)
+    }
+
+    /// Whether a sorted fact list satisfies the goal.
+    pub fn is_goal(&self, state: &[u32]) -> bool {
+        self.unsolvable.is_none()
+            && self.goal.iter().all(|f| state.binary_search(f).is_ok())
+            && self
+                .goal_neg
+                .iter()
+                .all(|f| state.binary_search(f).is_err())
+    }
+}
+
+/// Key of an atom in the grounder's tables: `[predicate, args…]`.
+type AtomKey = Box<[u32]>;
+
+struct Grounder<'t> {
+    task: &'t LiftedTask,
+    is_static: Vec<bool>,
+    atom_ids: FxHashMap<AtomKey, u32>,
+    atoms: Vec<AtomKey>,
+    by_predicate: Vec<Vec<u32>>,
+    queue: VecDeque<u32>,
+    /// For each predicate, the (schema, precondition index) pairs it can trigger.
+    triggers: Vec<Vec<(usize, usize)>>,
+    candidates: Vec<Vec<Vec<ObjectId>>>,
+    seen_actions: FxHashSet<Box<[u32]>>,
+    /// Instantiated actions: schema, args; effects and negative preconditions as atom keys.
+    found: Vec<(usize, Vec<ObjectId>)>,
+}
+
+const UNBOUND: u32 = u32::MAX;
+
+/// Grounds a lifted task.
+///
+/// ```
+/// use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// let d = SourceFile::new("d.pddl", "(define (domain d) (:requirements :strips :typing) \
+///     (:types block) (:predicates (clear ?x - block) (held ?x - block)) \
+///     (:action grab :parameters (?x - block) :precondition (clear ?x) \
+///        :effect (and (held ?x) (not (clear ?x)))))");
+/// let p = SourceFile::new("p.pddl", "(define (problem p) (:domain d) (:objects a b - block) \
+///     (:init (clear a)) (:goal (held a)))");
+/// let task = ground(&parse_task(&d, &p).unwrap().0);
+/// assert_eq!(task.actions.len(), 1); // grab b is unreachable
+/// assert_eq!(task.actions[0].name, "(grab a)");
+/// assert_eq!(task.stats.facts, 2);   // (clear a), (held a)
+/// ```
+pub fn ground(task: &LiftedTask) -> GroundTask {
+    let start = Instant::now();
+    let dom = &task.domain;
+    let n_preds = dom.predicates.len();
+    let mut is_static = vec![true; n_preds];
+    for s in &dom.schemas {
+        for a in s.add.iter().chain(&s.del) {
+            is_static[a.predicate as usize] = false;
+        }
+    }
+    let mut triggers = vec![Vec::new(); n_preds];
+    for (si, s) in dom.schemas.iter().enumerate() {
+        for (k, a) in s.pre.iter().enumerate() {
+            triggers[a.predicate as usize].push((si, k));
+        }
+    }
+    let candidates = dom
+        .schemas
+        .iter()
+        .map(|s| s.params.iter().map(|p| task.candidates(&p.types)).collect())
+        .collect();
+    let mut g = Grounder {
+        task,
+        is_static,
+        atom_ids: FxHashMap::default(),
+        atoms: Vec::new(),
+        by_predicate: vec![Vec::new(); n_preds],
+        queue: VecDeque::new(),
+        triggers,
+        candidates,
+        seen_actions: FxHashSet::default(),
+        found: Vec::new(),
+    };
+    for a in &task.init {
+        let mut key = Vec::with_capacity(1 + a.args.len());
+        key.push(a.predicate);
+        key.extend_from_slice(&a.args);
+        g.intern(key.into_boxed_slice());
+    }
+    // Schemas without positive preconditions are instantiated once, up front.
+    for (si, s) in dom.schemas.iter().enumerate() {
+        if s.pre.is_empty() {
+            let mut binding = vec![UNBOUND; s.params.len()];
+            g.complete(si, &mut binding, &mut Vec::new());
+        }
+    }
+    while let Some(f) = g.queue.pop_front() {
+        let key = g.atoms[f as usize].clone();
+        let pred = key[0] as usize;
+        for t in 0..g.triggers[pred].len() {
+            let (si, k) = g.triggers[pred][t];
+            let s = &dom.schemas[si];
+            let mut binding = vec![UNBOUND; s.params.len()];
+            if !g.unify(si, &s.pre[k], &key[1..], &mut binding, &mut Vec::new()) {
+                continue;
+            }
+            let mut remaining: Vec<usize> = (0..s.pre.len()).filter(|&i| i != k).collect();
+            g.join(si, &mut binding, &mut remaining);
+        }
+    }
+    g.finish(start)
+}
+
+impl<'t> Grounder<'t> {
+    fn intern(&mut self, key: AtomKey) -> u32 {
+        if let Some(&id) = self.atom_ids.get(&key) {
+            return id;
+        }
+        let id = self.atoms.len() as u32;
+        self.by_predicate[key[0] as usize].push(id);
+        self.atom_ids.insert(key.clone(), id);
+        self.atoms.push(key);
+        self.queue.push_back(id);
+        id
+    }
+
+    /// Extends `binding` so that `atom` matches the ground `args`; records newly bound
+    /// parameters in `bound` so the caller can undo them.
+    fn unify(
+        &self,
+        si: usize,
+        atom: &LiftedAtom,
+        args: &[u32],
+        binding: &mut [u32],
+        bound: &mut Vec<usize>,
+    ) -> bool {
+        let mark = bound.len();
+        for (a, &o) in atom.args.iter().zip(args) {
+            let ok = match *a {
+                Arg::Object(c) => c == o,
+                Arg::Param(p) => {
+                    let p = p as usize;
+                    if binding[p] == UNBOUND {
+                        if self
+                            .task
+                            .fits(o, &self.task.domain.schemas[si].params[p].types)
+                        {
+                            binding[p] = o;
+                            bound.push(p);
+                            true
+                        } else {
+                            false
+                        }
+                    } else {
+                        binding[p] == o
+                    }
+                }
+            };
+            if !ok {
+                for &p in &bound[mark..] {
+                    binding[p] = UNBOUND;
+                }
+                bound.truncate(mark);
+                return false;
+            }
+        }
+        true
+    }
+
+    fn join(&mut self, si: usize, binding: &mut Vec<u32>, remaining: &mut Vec<usize>) {
+        let schema: &Schema = &self.task.domain.schemas[si];
+        if remaining.is_empty() {
+            self.complete(si, binding, &mut Vec::new());
+            return;
+        }
+        // Most bound arguments first: the join then filters instead of enumerating.
+        let (pos, &k) = remaining
+            .iter()
+            .enumerate()
+            .max_by_key(|(_, &k)| {
+                let a = &schema.pre[k];
+                let bound = a
+                    .args
+                    .iter()
+                    .filter(|x| match x {
+                        Arg::Object(_) => true,
+                        Arg::Param(p) => binding[*p as usize] != UNBOUND,
+                    })
+                    .count();
+                (
+                    bound,
+                    std::cmp::Reverse(self.by_predicate[a.predicate as usize].len()),
+                )
+            })
+            .unwrap();
+        remaining.swap_remove(pos);
+        let atom = schema.pre[k].clone();
+        let n = self.by_predicate[atom.predicate as usize].len();
+        let mut bound = Vec::new();
+        for i in 0..n {
+            let id = self.by_predicate[atom.predicate as usize][i];
+            let key = self.atoms[id as usize].clone();
+            if self.unify(si, &atom, &key[1..], binding, &mut bound) {
+                self.join(si, binding, remaining);
+                for &p in &bound {
+                    binding[p] = UNBOUND;
+                }
+                bound.clear();
+            }
+        }
+        remaining.push(k);
+        let last = remaining.len() - 1;
+        remaining.swap(pos, last);
+    }
+
+    /// Enumerates parameters that no positive precondition binds, then checks the rest of the
+    /// precondition and records the action.
+    fn complete(&mut self, si: usize, binding: &mut Vec<u32>, _scratch: &mut Vec<usize>) {
+        if let Some(p) = binding.iter().position(|&b| b == UNBOUND) {
+            for i in 0..self.candidates[si][p].len() {
+                binding[p] = self.candidates[si][p][i];
+                self.complete(si, binding, _scratch);
+            }
+            binding[p] = UNBOUND;
+            return;
+        }
+        let schema = &self.task.domain.schemas[si];
+        let value = |a: &Arg| match *a {
+            Arg::Object(o) => o,
+            Arg::Param(p) => binding[p as usize],
+        };
+        if schema.equal.iter().any(|(x, y)| value(x) != value(y))
+            || schema.not_equal.iter().any(|(x, y)| value(x) == value(y))
+        {
+            return;
+        }
+        for a in &schema.pre_neg {
+            if self.is_static[a.predicate as usize]
+                && self.atom_ids.contains_key(&self.key(a, binding))
+            {
+                return;
+            }
+        }
+        let mut akey = Vec::with_capacity(1 + binding.len());
+        akey.push(si as u32);
+        akey.extend_from_slice(binding);
+        if !self.seen_actions.insert(akey.into_boxed_slice()) {
+            return;
+        }
+        let adds: Vec<AtomKey> = schema.add.iter().map(|a| self.key(a, binding)).collect();
+        for k in adds {
+            self.intern(k);
+        }
+        self.found.push((si, binding.clone()));
+    }
+
+    fn key(&self, a: &LiftedAtom, binding: &[u32]) -> AtomKey {
+        let mut k = Vec::with_capacity(1 + a.args.len());
+        k.push(a.predicate);
+        k.extend(a.args.iter().map(|x| match *x {
+            Arg::Object(o) => o,
+            Arg::Param(p) => binding[p as usize],
+        }));
+        k.into_boxed_slice()
+    }
+
+    fn finish(self, start: Instant) -> GroundTask {
+        let task = self.task;
+        let dom = &task.domain;
+        // Fluent facts, numbered in the order they were reached.
+        let mut fact_of_atom = vec![u32::MAX; self.atoms.len()];
+        let mut facts = Vec::new();
+        let mut static_atoms = 0;
+        for (i, k) in self.atoms.iter().enumerate() {
+            if self.is_static[k[0] as usize] {
+                static_atoms += 1;
+            } else {
+                fact_of_atom[i] = facts.len() as u32;
+                facts.push(name_of(task, k));
+            }
+        }
+        let fact = |k: &AtomKey| -> Option<u32> {
+            self.atom_ids
+                .get(k)
+                .map(|&i| fact_of_atom[i as usize])
+                .filter(|&f| f != u32::MAX)
+        };
+        let mut actions = Vec::with_capacity(self.found.len());
+        let mut seen_bodies: FxHashSet<(Vec<u32>, Vec<u32>, Vec<u32>, Vec<u32>)> =
+            FxHashSet::default();
+        let (mut dups, mut noops) = (0, 0);
+        for (si, binding) in &self.found {
+            let s = &dom.schemas[*si];
+            let mut pre: Vec<u32> = s
+                .pre
+                .iter()
+                .filter(|a| !self.is_static[a.predicate as usize])
+                .map(|a| {
+                    fact(&self.key(a, binding)).expect("preconditions of found actions are reached")
+                })
+                .collect();
+            let mut add: Vec<u32> = s
+                .add
+                .iter()
+                .map(|a| fact(&self.key(a, binding)).unwrap())
+                .collect();
+            let mut pre_neg: Vec<u32> = s
+                .pre_neg
+                .iter()
+                .filter(|a| !self.is_static[a.predicate as usize])
+                .filter_map(|a| fact(&self.key(a, binding)))
+                .collect();
+            let mut del: Vec<u32> = s
+                .del
+                .iter()
+                .filter_map(|a| fact(&self.key(a, binding)))
+                .collect();
+            for v in [&mut pre, &mut add, &mut pre_neg, &mut del] {
+                v.sort_unstable();
+                v.dedup();
+            }
+            del.retain(|f| add.binary_search(f).is_err());
+            // A negative precondition on one of its own positive preconditions: never applicable.
+            if pre_neg.iter().any(|f| pre.binary_search(f).is_ok()) {
+                continue;
+            }
+            if del.is_empty() && add.iter().all(|f| pre.binary_search(f).is_ok()) {
+                noops += 1;
+                continue;
+            }
+            if !seen_bodies.insert((pre.clone(), pre_neg.clone(), add.clone(), del.clone())) {
+                dups += 1;
+                continue;
+            }
+            actions.push(GroundAction {
+                name: task.action_name(*si, binding),
+                schema: *si as u32,
+                args: binding.clone(),
+                pre,
+                pre_neg,
+                add,
+                del,
+                cost: 1,
+            });
+        }
+        let init_key = |a: &crate::pddl::GroundAtom| -> AtomKey {
+            let mut k = vec![a.predicate];
+            k.extend_from_slice(&a.args);
+            k.into_boxed_slice()
+        };
+        let mut init: Vec<u32> = task
+            .init
+            .iter()
+            .filter_map(|a| fact(&init_key(a)))
+            .collect();
+        init.sort_unstable();
+        let mut unsolvable = task.goal_contradiction.clone();
+        let mut goal = Vec::new();
+        for a in &task.goal_pos {
+            let k = init_key(a);
+            if self.is_static[a.predicate as usize] {
+                if !self.atom_ids.contains_key(&k) {
+                    unsolvable.get_or_insert(format!("static goal {} is false", task.atom_name(a)));
+                }
+            } else {
+                match fact(&k) {
+                    Some(f) => goal.push(f),
+                    None => {
+                        unsolvable.get_or_insert(format!(
+                            "goal {} is unreachable even ignoring deletes",
+                            task.atom_name(a)
+                        ));
+                    }
+                }
+            }
+        }
+        let mut goal_neg = Vec::new();
+        for a in &task.goal_neg {
+            let k = init_key(a);
+            if self.is_static[a.predicate as usize] {
+                if self.atom_ids.contains_key(&k) {
+                    unsolvable.get_or_insert(format!(
+                        "negative goal on static {} is false",
+                        task.atom_name(a)
+                    ));
+                }
+            } else if let Some(f) = fact(&k) {
+                goal_neg.push(f);
+            }
+        }
+        goal.sort_unstable();
+        goal.dedup();
+        goal_neg.sort_unstable();
+        goal_neg.dedup();
+        if unsolvable.is_none() {
+            if let Some(f) = goal.iter().find(|f| goal_neg.binary_search(f).is_ok()) {
+                unsolvable = Some(format!(
+                    "the goal requires {} both true and false",
+                    facts[*f as usize]
+                ));
+            }
+        }
+        let stats = GroundStats {
+            schemas: dom.schemas.len(),
+            objects: task.objects.len(),
+            static_atoms,
+            facts: facts.len(),
+            actions: actions.len(),
+            duplicate_actions_removed: dups,
+            noop_actions_removed: noops,
+            seconds: start.elapsed().as_secs_f64(),
+        };
+        tracing::debug!(?stats, "grounded");
+        GroundTask {
+            domain: dom.name.clone(),
+            problem: task.problem_name.clone(),
+            facts,
+            actions,
+            init,
+            goal,
+            goal_neg,
+            unsolvable,
+            stats,
+        }
+    }
+}
+
+fn name_of(task: &LiftedTask, k: &[u32]) -> String {
+    task.atom_name(&crate::pddl::GroundAtom {
+        predicate: k[0],
+        args: k[1..].to_vec(),
+    })
+}

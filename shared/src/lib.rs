@@ -1,0 +1,19 @@
+//! The PLAHX planning core.
+//!
+//! Layers, each a module with one purpose:
+//! - [`pddl`]: parse and check PDDL into a lifted model with source-located errors;
+//! - [`ground`]: instantiate the lifted model into a [`ground::GroundTask`] (facts and actions
+//!   by index), keeping only what is relaxed-reachable;
+//! - [`search`]: packed states, the state registry, successor generation, A* and GBFS;
+//! - [`heuristic`]: hFF, hadd, hmax and goal count over the delete relaxation;
+//! - [`validate`]: plan checking against the *lifted* model, independent of grounding;
+//! - [`plan`]: reading and writing plans in the IPC format;
+//! - [`planner`]: one entry point that grounds, searches and validates.
+
+pub mod ground;
+pub mod heuristic;
+pub mod pddl;
+pub mod plan;
+pub mod planner;
+pub mod search;
+pub mod validate;

@@ -1,0 +1,181 @@
+//! A* with an external bound, the local search of every PLAHX subspace.
+//!
+//! Eager evaluation: a state's h is computed once, when it is first generated, and stored with
+//! it. The open list is a binary heap ordered by (f, h, state id): lowest f first, ties toward
+//! lower h, then first-generated (FIFO), so runs are deterministic. Entries are never removed
+//! in place; an entry whose f no longer matches the state's current g + h is stale and skipped.
+//! With an inadmissible heuristic such as hFF a closed state can be reached again on a cheaper
+//! path; it is then reopened (as Fast Downward's `astar` does by default).
+//!
+//! The shared [`SharedBound`](super::SharedBound) f_global prunes: a successor with
+//! g + h ≥ f_global is not queued, and because the heap pops in f order, the search stops as
+//! soon as the best open f reaches the bound. A plan found lowers the bound to its cost, so
+//! concurrent searches only look for cheaper plans.
+
+use super::registry::StateRegistry;
+use super::successor::SuccessorGenerator;
+use super::{
+    extract_plan, ActionSet, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask,
+    Watchdog,
+};
+use crate::heuristic::Heuristic;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+const DEAD: u32 = u32::MAX;
+
+/// Runs A* on `task` with heuristic `h`.
+///
+/// ```
+/// use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// use plahx_core::search::{astar, Outcome, SearchOptions, SearchTask};
+/// use plahx_core::heuristic::HeuristicKind;
+/// let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) \
+///     (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) \
+///        :effect (and (at ?y) (not (at ?x)))))");
+/// let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) \
+///     (:init (at a) (link a b) (link b c)) (:goal (at c)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let view = SearchTask::new(&g);
+/// let mut h = HeuristicKind::Ff.build(&view);
+/// let r = astar(&view, h.as_mut(), &SearchOptions::default());
+/// let Outcome::Solved { plan, cost } = r.outcome else { panic!() };
+/// assert_eq!(cost, 2);
+/// assert_eq!(g.actions[plan[0] as usize].name, "(go a b)");
+/// ```
+pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -> SearchResult {
+    let started = std::time::Instant::now();
+    let mut watchdog = Watchdog::new(options);
+    let mut stats = SearchStats::default();
+    let words = task.words();
+    let mut registry = StateRegistry::new(words);
+    let successors = SuccessorGenerator::new(task);
+    let mut g_of: Vec<u32> = Vec::new();
+    let mut h_of: Vec<u32> = Vec::new();
+    let mut parent: Vec<u32> = Vec::new();
+    let mut op: Vec<u32> = Vec::new();
+    let mut closed: Vec<bool> = Vec::new();
+    let mut open: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
+    let mut applied = ActionSet::new(task.num_actions());
+    let bound = || -> u32 { options.bound.as_ref().map_or(u32::MAX, |b| b.get()) };
+    let key = |g: u32, h: u32| ((g as u64 + h as u64) << 32) | h as u64;
+
+    let init = task.initial_state();
+    registry.insert(&init);
+    let h0 = h.evaluate(&init);
+    stats.evaluated += 1;
+    stats.initial_h = h0;
+    g_of.push(0);
+    h_of.push(h0.unwrap_or(DEAD));
+    parent.push(0);
+    op.push(u32::MAX);
+    closed.push(false);
+    let finish = |outcome: Outcome,
+                  mut stats: SearchStats,
+                  registry: &StateRegistry,
+                  applied: &ActionSet| {
+        stats.registered_states = registry.len();
+        stats.distinct_applied_actions = applied.count();
+        stats.seconds = started.elapsed().as_secs_f64();
+        SearchResult { outcome, stats }
+    };
+    let Some(h0) = h0 else {
+        stats.dead_ends += 1;
+        return finish(Outcome::Exhausted, stats, &registry, &applied);
+    };
+    if h0 >= bound() {
+        stats.pruned_by_bound += 1;
+        return finish(Outcome::BoundExhausted, stats, &registry, &applied);
+    }
+    open.push(Reverse((key(0, h0), 0)));
+
+    let mut current = vec![0u64; words];
+    let mut next = vec![0u64; words];
+    let mut applicable: Vec<u32> = Vec::new();
+    let mut pruned_any = false;
+    while let Some(Reverse((k, id))) = open.pop() {
+        let s = id as usize;
+        let (g, hs) = (g_of[s], h_of[s]);
+        if closed[s] || k != key(g, hs) {
+            continue;
+        }
+        let f = g + hs;
+        if f >= bound() {
+            stats.pruned_by_bound += 1 + open.len() as u64;
+            return finish(Outcome::BoundExhausted, stats, &registry, &applied);
+        }
+        closed[s] = true;
+        current.copy_from_slice(registry.get(id));
+        if task.is_goal(&current) {
+            let plan = extract_plan(task, &parent, &op, id);
+            if let Some(b) = &options.bound {
+                b.offer(g);
+            }
+            return finish(
+                Outcome::Solved { plan, cost: g },
+                stats,
+                &registry,
+                &applied,
+            );
+        }
+        let wd = watchdog.check(stats.expanded, || {
+            registry.bytes() + g_of.capacity() * 17 + open.capacity() * 16
+        });
+        if let Some(stop) = wd {
+            return finish(stop, stats, &registry, &applied);
+        }
+        stats.expanded += 1;
+        successors.applicable(task, &current, &mut applicable);
+        for &a in &applicable {
+            applied.insert(a);
+            task.apply_into(a as usize, &current, &mut next);
+            stats.generated += 1;
+            let new_g = g + task.cost(a as usize);
+            let (sid, is_new) = registry.insert(&next);
+            let t = sid as usize;
+            if is_new {
+                let hv = h.evaluate(&next);
+                stats.evaluated += 1;
+                g_of.push(new_g);
+                parent.push(id);
+                op.push(a);
+                closed.push(false);
+                match hv {
+                    None => {
+                        h_of.push(DEAD);
+                        stats.dead_ends += 1;
+                    }
+                    Some(hv) => {
+                        h_of.push(hv);
+                        if new_g.saturating_add(hv) >= bound() {
+                            stats.pruned_by_bound += 1;
+                            pruned_any = true;
+                        } else {
+                            open.push(Reverse((key(new_g, hv), sid)));
+                        }
+                    }
+                }
+            } else if h_of[t] != DEAD && new_g < g_of[t] {
+                if closed[t] {
+                    stats.reopened += 1;
+                    closed[t] = false;
+                }
+                g_of[t] = new_g;
+                parent[t] = id;
+                op[t] = a;
+                if new_g.saturating_add(h_of[t]) >= bound() {
+                    stats.pruned_by_bound += 1;
+                    pruned_any = true;
+                } else {
+                    open.push(Reverse((key(new_g, h_of[t]), sid)));
+                }
+            }
+        }
+    }
+    let outcome = if pruned_any {
+        Outcome::BoundExhausted
+    } else {
+        Outcome::Exhausted
+    };
+    finish(outcome, stats, &registry, &applied)
+}

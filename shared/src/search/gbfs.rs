@@ -1,0 +1,160 @@
+//! Lazy greedy best-first search with preferred operators (as Fast Downward's
+//! `lazy_greedy([ff()], preferred=[ff()])`).
+//!
+//! *Lazy*: successors are queued with their parent's h and evaluated only when popped, so the
+//! many successors that are never popped cost no heuristic evaluation. Two open lists — all
+//! successors, and those reached by a preferred operator — are used alternately, choosing the
+//! one popped less often; each time a new best h is found, the preferred list gets a boost of
+//! 1000 pops. Duplicates are not reopened: GBFS does not promise optimal plans.
+
+use super::registry::StateRegistry;
+use super::successor::SuccessorGenerator;
+use super::{
+    extract_plan, ActionSet, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask,
+    Watchdog,
+};
+use crate::heuristic::Heuristic;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+const BOOST: i64 = 1000;
+
+/// Runs lazy GBFS on `task`.
+///
+/// ```
+/// use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// use plahx_core::search::{gbfs, SearchOptions, SearchTask};
+/// use plahx_core::heuristic::HeuristicKind;
+/// let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) \
+///     (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) \
+///        :effect (and (at ?y) (not (at ?x)))))");
+/// let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) \
+///     (:init (at a) (link a b) (link b c) (link b a)) (:goal (at c)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let view = SearchTask::new(&g);
+/// let mut h = HeuristicKind::Ff.build(&view);
+/// let opts = SearchOptions { preferred_operators: true, ..Default::default() };
+/// assert_eq!(gbfs(&view, h.as_mut(), &opts).plan().unwrap().len(), 2);
+/// ```
+pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -> SearchResult {
+    let started = std::time::Instant::now();
+    let mut watchdog = Watchdog::new(options);
+    let mut stats = SearchStats::default();
+    let words = task.words();
+    let mut registry = StateRegistry::new(words);
+    let successors = SuccessorGenerator::new(task);
+    let mut g_of: Vec<u32> = Vec::new();
+    let mut parent: Vec<u32> = Vec::new();
+    let mut op: Vec<u32> = Vec::new();
+    let mut applied = ActionSet::new(task.num_actions());
+    // Entries: (h of parent, insertion order) → (parent id, action).
+    type Entry = Reverse<(u32, u64, u32, u32)>;
+    let mut lists: [BinaryHeap<Entry>; 2] = [BinaryHeap::new(), BinaryHeap::new()];
+    let mut priority: [i64; 2] = [0, 0];
+    let mut seq: u64 = 0;
+    let mut best_h = u32::MAX;
+
+    let finish = |outcome: Outcome,
+                  mut stats: SearchStats,
+                  registry: &StateRegistry,
+                  applied: &ActionSet| {
+        stats.registered_states = registry.len();
+        stats.distinct_applied_actions = applied.count();
+        stats.seconds = started.elapsed().as_secs_f64();
+        SearchResult { outcome, stats }
+    };
+
+    let mut current = task.initial_state();
+    let mut next = vec![0u64; words];
+    let mut applicable: Vec<u32> = Vec::new();
+    let mut preferred: Vec<u32> = Vec::new();
+    let mut is_preferred = vec![false; task.num_actions()];
+    // The state to expand: (id, parent, action) — the initial state first.
+    let mut pending: Option<(u32, u32)> = None;
+    loop {
+        // Materialise the state of the popped entry (or the initial state).
+        let (id, is_new) = match pending {
+            None => registry.insert(&current),
+            Some((par, a)) => {
+                let pstate = registry.get(par).to_vec();
+                task.apply_into(a as usize, &pstate, &mut next);
+                stats.generated += 1;
+                std::mem::swap(&mut current, &mut next);
+                registry.insert(&current)
+            }
+        };
+        let mut expand = false;
+        if is_new {
+            let (g, par, a) = match pending {
+                None => (0, 0, u32::MAX),
+                Some((par, a)) => (g_of[par as usize] + task.cost(a as usize), par, a),
+            };
+            g_of.push(g);
+            parent.push(par);
+            op.push(a);
+            let hv = h.evaluate(&current);
+            stats.evaluated += 1;
+            if pending.is_none() {
+                stats.initial_h = hv;
+            }
+            match hv {
+                None => stats.dead_ends += 1,
+                Some(hv) => {
+                    if task.is_goal(&current) {
+                        let plan = extract_plan(task, &parent, &op, id);
+                        return finish(
+                            Outcome::Solved { plan, cost: g },
+                            stats,
+                            &registry,
+                            &applied,
+                        );
+                    }
+                    if hv < best_h {
+                        best_h = hv;
+                        if options.preferred_operators {
+                            priority[1] -= BOOST;
+                        }
+                    }
+                    if let Some(stop) = watchdog.check(stats.expanded, || {
+                        registry.bytes()
+                            + g_of.capacity() * 12
+                            + (lists[0].len() + lists[1].len()) * 24
+                    }) {
+                        return finish(stop, stats, &registry, &applied);
+                    }
+                    stats.expanded += 1;
+                    expand = true;
+                    successors.applicable(task, &current, &mut applicable);
+                    if options.preferred_operators {
+                        h.preferred(&mut preferred);
+                        for &p in &preferred {
+                            is_preferred[p as usize] = true;
+                        }
+                    }
+                    for &a in &applicable {
+                        applied.insert(a);
+                        seq += 1;
+                        lists[0].push(Reverse((hv, seq, id, a)));
+                        if is_preferred[a as usize] {
+                            lists[1].push(Reverse((hv, seq, id, a)));
+                        }
+                    }
+                    for &p in &preferred {
+                        is_preferred[p as usize] = false;
+                    }
+                }
+            }
+        }
+        let _ = expand;
+        // Pop the next entry from the less-used non-empty list.
+        let choice = match (lists[0].is_empty(), lists[1].is_empty()) {
+            (true, true) => return finish(Outcome::Exhausted, stats, &registry, &applied),
+            (false, true) => 0,
+            (true, false) => 1,
+            (false, false) => usize::from(priority[1] < priority[0]),
+        };
+        priority[choice] += 1;
+        let Reverse((_, _, par, a)) = lists[choice].pop().unwrap();
+        pending = Some((par, a));
+    }
+}
