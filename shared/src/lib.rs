@@ -1,6 +1,7 @@
 //! The PLAHX planning core.
 //!
 //! Layers, each a module with one purpose:
+//! - [`abstraction`]: the minimal abstraction Z = ⟨objects, init, goal⟩ and its embedding;
 //! - [`pddl`]: parse and check PDDL into a lifted model with source-located errors;
 //! - [`ground`]: instantiate the lifted model into a [`ground::GroundTask`] (facts and actions
 //!   by index), keeping only what is relaxed-reachable;
@@ -10,6 +11,7 @@
 //! - [`plan`]: reading and writing plans in the IPC format;
 //! - [`planner`]: one entry point that grounds, searches and validates.
 
+pub mod abstraction;
 pub mod ground;
 pub mod heuristic;
 pub mod pddl;

@@ -1,5 +1,6 @@
 //! Subcommands and the process exit codes they share.
 
+mod bench;
 mod ground;
 mod plan;
 mod validate;
@@ -83,6 +84,8 @@ enum Command {
     Validate(validate::ValidateArgs),
     /// Ground a task and report its size (|A| ground actions, |F| facts).
     Ground(ground::GroundArgs),
+    /// Benchmarks: generate and import task sets, compare against reference planners.
+    Bench(bench::BenchArgs),
 }
 
 pub fn run(cli: Cli) -> Exit {
@@ -90,6 +93,7 @@ pub fn run(cli: Cli) -> Exit {
         Command::Plan(a) => plan::run(a),
         Command::Validate(a) => validate::run(a),
         Command::Ground(a) => ground::run(a),
+        Command::Bench(a) => bench::run(a),
     }
 }
 

@@ -23,7 +23,7 @@ pub use model::{
     Arg, DomainModel, GroundAtom, LiftedAtom, LiftedTask, ObjectId, ObjectInfo, Parameter,
     PredicateId, PredicateSig, Schema, TypeId, TypeInfo,
 };
-pub use parser::{parse_domain_ast, parse_problem_ast};
+pub use parser::{parse_abstraction_ast, parse_domain_ast, parse_problem_ast};
 pub use source::{Diagnostic, Location, Severity, SourceFile, Span};
 
 /// Parses and checks a domain.

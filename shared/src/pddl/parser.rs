@@ -36,6 +36,83 @@ pub fn parse_problem_ast(src: &SourceFile) -> Result<Problem> {
     Parser { src }.problem(&top)
 }
 
+/// Parses a minimal abstraction Z = ⟨objects, initial atoms, goal atoms⟩: the three sections
+/// `(:objects …) (:init …) (:goal …)` at top level, without `define`. The goal section lists
+/// literals directly (an `(and …)` wrapper is accepted too). The result is a problem syntax
+/// tree for `domain`, with every span pointing into the Z text.
+///
+/// ```
+/// use plahx_core::pddl::{parse_abstraction_ast, SourceFile};
+/// let z = SourceFile::new("z.txt", "(:objects b1 b2 - block)\n(:init (clear b1))\n(:goal (on b1 b2))");
+/// let p = parse_abstraction_ast(&z, "blocks").unwrap();
+/// assert_eq!(p.objects.len(), 2);
+/// assert_eq!(p.domain.text, "blocks");
+/// ```
+pub fn parse_abstraction_ast(src: &SourceFile, domain: &str) -> Result<Problem> {
+    let top = sexpr::read(src)?;
+    let parser = Parser { src };
+    let mut objects = None;
+    let mut init = None;
+    let mut goal = None;
+    for sec in &top {
+        let parts = parser.list(sec, "a section `(:objects …)`, `(:init …)` or `(:goal …)`")?;
+        match parts.first().and_then(SExpr::as_atom) {
+            Some(":objects") if objects.is_none() => {
+                objects = Some(parser.typed_list(&parts[1..], false)?)
+            }
+            Some(":init") if init.is_none() => {
+                init = Some(
+                    parts[1..]
+                        .iter()
+                        .map(|f| parser.init_item(f))
+                        .collect::<Result<Vec<_>>>()?,
+                )
+            }
+            Some(":goal") if goal.is_none() => {
+                let literals = if parts.len() == 2 && parts[1].head() == Some("and") {
+                    parser.condition(&parts[1])?
+                } else {
+                    Condition::And(
+                        parts[1..]
+                            .iter()
+                            .map(|c| parser.condition(c))
+                            .collect::<Result<Vec<_>>>()?,
+                        sec.span(),
+                    )
+                };
+                goal = Some(literals);
+            }
+            Some(k @ (":objects" | ":init" | ":goal")) => {
+                return Err(parser.err(sec.span(), format!("duplicate `{k}` section")))
+            }
+            _ => {
+                return Err(parser.err(
+                    sec.span(),
+                    "expected a section `(:objects …)`, `(:init …)` or `(:goal …)`",
+                ))
+            }
+        }
+    }
+    let end = Span::new(src.text().len(), src.text().len());
+    let missing =
+        |what: &str| parser.err(end, format!("the abstraction has no `({what} …)` section"));
+    Ok(Problem {
+        name: Name {
+            text: "abstraction".into(),
+            span: end,
+        },
+        domain: Name {
+            text: domain.to_string(),
+            span: end,
+        },
+        requirements: Vec::new(),
+        objects: objects.ok_or_else(|| missing(":objects"))?,
+        init: init.ok_or_else(|| missing(":init"))?,
+        goal: goal.ok_or_else(|| missing(":goal"))?,
+        span: Span::new(0, src.text().len()),
+    })
+}
+
 fn single_define(src: &SourceFile) -> Result<SExpr> {
     let mut top = sexpr::read(src)?;
     if top.is_empty() {
