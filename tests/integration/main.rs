@@ -1,0 +1,8 @@
+//! Workspace integration tests: one target, one module per concern. They run the real
+//! `plahx` binary as a subprocess, the way a user does.
+
+mod cli;
+mod common;
+mod corpus;
+mod crosscheck;
+mod domains;
