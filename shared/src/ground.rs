@@ -14,7 +14,9 @@
 //! Further reductions, each counted in [`GroundStats`]: a delete of an atom that is also added
 //! is dropped (PDDL applies deletes first); negative preconditions and deletes of atoms that are
 //! never reachable are dropped (always true / no-ops); actions that change nothing are dropped;
-//! and of actions with identical preconditions and effects only the first is kept.
+//! facts and actions irrelevant to the goal are dropped (backward relevance, see
+//! [`prune_irrelevant`]); and of actions with identical preconditions and effects only the first
+//! is kept.
 
 use crate::pddl::{Arg, LiftedAtom, LiftedTask, ObjectId, Schema};
 use rustc_hash::{FxHashMap, FxHashSet};
@@ -43,10 +45,15 @@ pub struct GroundStats {
     pub objects: usize,
     /// Atoms of static predicates in `:init`.
     pub static_atoms: usize,
-    /// |F|: relaxed-reachable fluent facts.
+    /// |F|: fluent facts that are relaxed-reachable and relevant to the goal.
     pub facts: usize,
     /// |A|: ground actions after every reduction.
     pub actions: usize,
+    /// Fluent facts and actions reachable in the delete relaxation, before relevance pruning.
+    pub reachable_facts: usize,
+    pub reachable_actions: usize,
+    pub irrelevant_facts_removed: usize,
+    pub irrelevant_actions_removed: usize,
     pub duplicate_actions_removed: usize,
     pub noop_actions_removed: usize,
     pub seconds: f64,
@@ -400,9 +407,7 @@ impl<'t> Grounder<'t> {
                 .filter(|&f| f != u32::MAX)
         };
         let mut actions = Vec::with_capacity(self.found.len());
-        let mut seen_bodies: FxHashSet<(Vec<u32>, Vec<u32>, Vec<u32>, Vec<u32>)> =
-            FxHashSet::default();
-        let (mut dups, mut noops) = (0, 0);
+        let mut noops = 0;
         for (si, binding) in &self.found {
             let s = &dom.schemas[*si];
             let mut pre: Vec<u32> = s
@@ -440,10 +445,6 @@ impl<'t> Grounder<'t> {
             }
             if del.is_empty() && add.iter().all(|f| pre.binary_search(f).is_ok()) {
                 noops += 1;
-                continue;
-            }
-            if !seen_bodies.insert((pre.clone(), pre_neg.clone(), add.clone(), del.clone())) {
-                dups += 1;
                 continue;
             }
             actions.push(GroundAction {
@@ -518,14 +519,12 @@ impl<'t> Grounder<'t> {
             schemas: dom.schemas.len(),
             objects: task.objects.len(),
             static_atoms,
-            facts: facts.len(),
-            actions: actions.len(),
-            duplicate_actions_removed: dups,
+            reachable_facts: facts.len(),
+            reachable_actions: actions.len(),
             noop_actions_removed: noops,
-            seconds: start.elapsed().as_secs_f64(),
+            ..GroundStats::default()
         };
-        tracing::debug!(?stats, "grounded");
-        GroundTask {
+        let mut ground = GroundTask {
             domain: dom.name.clone(),
             problem: task.problem_name.clone(),
             facts,
@@ -535,8 +534,97 @@ impl<'t> Grounder<'t> {
             goal_neg,
             unsolvable,
             stats,
+        };
+        if ground.unsolvable.is_none() {
+            prune_irrelevant(&mut ground);
+        }
+        remove_duplicates(&mut ground);
+        ground.stats.facts = ground.facts.len();
+        ground.stats.actions = ground.actions.len();
+        ground.stats.seconds = start.elapsed().as_secs_f64();
+        tracing::debug!(stats = ?ground.stats, "grounded");
+        ground
+    }
+}
+
+/// Backward relevance analysis (as Fast Downward's translator does for variables).
+///
+/// A fact is relevant if it is a goal literal or a (positive or negative) precondition of a
+/// relevant action; an action is relevant if it adds or deletes a relevant fact. Irrelevant
+/// actions cannot change anything a goal depends on, and irrelevant facts are read by no
+/// relevant action, so dropping both keeps every plan of the reduced task valid in the full
+/// one, and projects every plan of the full task onto a plan of the reduced one. States that
+/// differ only in irrelevant facts merge, which shrinks the search space.
+fn prune_irrelevant(task: &mut GroundTask) {
+    let n = task.facts.len();
+    let mut relevant = vec![false; n];
+    for &g in task.goal.iter().chain(&task.goal_neg) {
+        relevant[g as usize] = true;
+    }
+    let mut kept = vec![false; task.actions.len()];
+    loop {
+        let mut changed = false;
+        for (i, a) in task.actions.iter().enumerate() {
+            if kept[i] || !a.add.iter().chain(&a.del).any(|&f| relevant[f as usize]) {
+                continue;
+            }
+            kept[i] = true;
+            changed = true;
+            for &f in a.pre.iter().chain(&a.pre_neg) {
+                relevant[f as usize] = true;
+            }
+        }
+        if !changed {
+            break;
         }
     }
+    let mut new_index = vec![u32::MAX; n];
+    let mut facts = Vec::new();
+    for f in 0..n {
+        if relevant[f] {
+            new_index[f] = facts.len() as u32;
+            facts.push(std::mem::take(&mut task.facts[f]));
+        }
+    }
+    let remap = |v: &[u32]| -> Vec<u32> {
+        v.iter()
+            .filter_map(|&f| Some(new_index[f as usize]).filter(|&x| x != u32::MAX))
+            .collect()
+    };
+    task.stats.irrelevant_actions_removed = kept.iter().filter(|k| !**k).count();
+    task.stats.irrelevant_facts_removed = n - facts.len();
+    let actions = std::mem::take(&mut task.actions);
+    task.actions = actions
+        .into_iter()
+        .zip(&kept)
+        .filter(|(_, &k)| k)
+        .map(|(mut a, _)| {
+            a.pre = remap(&a.pre);
+            a.pre_neg = remap(&a.pre_neg);
+            a.add = remap(&a.add);
+            a.del = remap(&a.del);
+            a
+        })
+        .collect();
+    task.init = remap(&task.init);
+    task.goal = remap(&task.goal);
+    task.goal_neg = remap(&task.goal_neg);
+    task.facts = facts;
+}
+
+/// Keeps the first of actions with identical preconditions and effects.
+fn remove_duplicates(task: &mut GroundTask) {
+    let mut seen: FxHashSet<(Vec<u32>, Vec<u32>, Vec<u32>, Vec<u32>)> = FxHashSet::default();
+    let before = task.actions.len();
+    task.actions.retain(|a| {
+        seen.insert((
+            a.pre.clone(),
+            a.pre_neg.clone(),
+            a.add.clone(),
+            a.del.clone(),
+        ))
+    });
+    task.stats.duplicate_actions_removed = before - task.actions.len();
 }
 
 fn name_of(task: &LiftedTask, k: &[u32]) -> String {

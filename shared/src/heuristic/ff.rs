@@ -58,10 +58,10 @@ impl Heuristic for FfHeuristic<'_> {
             }
         }
         while let Some(f) = self.stack.pop() {
-            if self.exploration.fact_cost[f as usize] == 0 {
+            if self.exploration.cost(f) == 0 {
                 continue;
             }
-            let a = self.exploration.supporter[f as usize];
+            let a = self.exploration.supporter(f);
             debug_assert_ne!(a, INF);
             if self.action_epoch[a as usize] == epoch {
                 continue;
@@ -70,7 +70,7 @@ impl Heuristic for FfHeuristic<'_> {
             h = h.saturating_add(task.cost(a as usize));
             let mut applicable = true;
             for &p in task.pre(a as usize) {
-                if self.exploration.fact_cost[p as usize] != 0 {
+                if self.exploration.cost(p) != 0 {
                     applicable = false;
                 }
                 if self.fact_epoch[p as usize] != epoch {

@@ -24,67 +24,130 @@ pub enum Combine {
 }
 
 /// A monotone bucket priority queue of fact indices keyed by cost.
-#[derive(Default)]
+///
+/// Buckets are intrusive singly-linked lists in one flat entry pool. The pool never grows
+/// during an exploration: each fact enters once from the state and at most once per action
+/// effect (an action is reached at most once), so its capacity is fixed when the exploration
+/// is built and pushes need no capacity check.
 struct BucketQueue {
-    buckets: Vec<Vec<u32>>,
+    /// Per cost: index of the first entry, or `NONE`.
+    heads: Vec<u32>,
+    /// (fact, next entry) pairs.
+    pool: Vec<(u32, u32)>,
+    used: usize,
     current: usize,
     highest: usize,
-    len: usize,
 }
 
+const NONE: u32 = u32::MAX;
+
 impl BucketQueue {
-    #[inline]
-    fn push(&mut self, key: u32, value: u32) {
-        let k = key as usize;
-        if k >= self.buckets.len() {
-            self.buckets.resize_with(k + 1, Vec::new);
+    fn with_capacity(capacity: usize) -> BucketQueue {
+        BucketQueue {
+            heads: vec![NONE; 64],
+            pool: vec![(0, NONE); capacity.max(1)],
+            used: 0,
+            current: 0,
+            highest: 0,
         }
-        debug_assert!(k >= self.current);
-        self.buckets[k].push(value);
-        self.highest = self.highest.max(k);
-        self.len += 1;
     }
 
-    #[inline]
-    fn pop(&mut self) -> Option<(u32, u32)> {
-        if self.len == 0 {
-            return None;
+    #[inline(always)]
+    fn push(&mut self, key: u32, value: u32) {
+        let k = key as usize;
+        if k >= self.heads.len() {
+            self.grow(k);
         }
-        while self.buckets[self.current].is_empty() {
+        debug_assert!(k >= self.current && self.used < self.pool.len());
+        // SAFETY: `k` is in range (resized above); `used < pool.len()` by the capacity bound
+        // in the type's documentation.
+        unsafe {
+            let head = self.heads.get_unchecked_mut(k);
+            *self.pool.get_unchecked_mut(self.used) = (value, *head);
+            *head = self.used as u32;
+        }
+        self.used += 1;
+        if k > self.highest {
+            self.highest = k;
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn grow(&mut self, k: usize) {
+        self.heads.resize((k + 1).next_power_of_two(), NONE);
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, u32)> {
+        while self.current <= self.highest {
+            // SAFETY: current ≤ highest < heads.len(); entry indices stored in heads and in
+            // the pool's next links are < used ≤ pool.len().
+            unsafe {
+                let head = self.heads.get_unchecked_mut(self.current);
+                if *head != NONE {
+                    let (value, next) = *self.pool.get_unchecked(*head as usize);
+                    *head = next;
+                    return Some((self.current as u32, value));
+                }
+            }
             self.current += 1;
         }
-        self.len -= 1;
-        let v = self.buckets[self.current].pop().unwrap();
-        Some((self.current as u32, v))
+        None
     }
 
     fn clear(&mut self) {
-        let end = (self.highest + 1).min(self.buckets.len());
-        for b in &mut self.buckets[..end] {
-            b.clear();
-        }
+        let end = (self.highest + 1).min(self.heads.len());
+        self.heads[..end].fill(NONE);
+        self.used = 0;
         self.current = 0;
         self.highest = 0;
-        self.len = 0;
     }
+}
+
+/// Static per-action data, packed for one cache access per triggered action.
+#[derive(Clone, Copy, Debug)]
+struct OpRecord {
+    add_lo: u32,
+    add_hi: u32,
+    cost: u32,
+}
+
+/// Per-evaluation per-action data: unsatisfied-precondition counter and accumulated cost.
+#[derive(Clone, Copy, Debug)]
+struct OpState {
+    unsatisfied: u32,
+    cost: u32,
+}
+
+/// Per-evaluation per-fact data.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FactState {
+    pub(crate) cost: u32,
+    pub(crate) supporter: u32,
 }
 
 /// The reusable exploration state.
 pub struct RelaxedExploration<'t> {
     pub(crate) task: &'t SearchTask<'t>,
     combine: Combine,
+    ops: Vec<OpRecord>,
+    adds: Vec<u32>,
     /// fact → actions having it as a precondition.
     precondition_of: Rows,
-    pre_count: Vec<u32>,
+    op_template: Vec<OpState>,
     no_precondition: Vec<u32>,
     is_goal: Vec<bool>,
     goal_facts: Vec<u32>,
-    pub(crate) fact_cost: Vec<u32>,
-    pub(crate) supporter: Vec<u32>,
-    unsatisfied: Vec<u32>,
-    action_cost: Vec<u32>,
+    pub(crate) facts: Vec<FactState>,
+    op_state: Vec<OpState>,
     queue: BucketQueue,
 }
+
+const UNREACHED: FactState = FactState {
+    cost: INF,
+    supporter: INF,
+};
 
 impl<'t> RelaxedExploration<'t> {
     pub fn new(task: &'t SearchTask<'t>, combine: Combine) -> Self {
@@ -92,6 +155,8 @@ impl<'t> RelaxedExploration<'t> {
         let n_actions = task.num_actions();
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n_facts];
         let mut no_precondition = Vec::new();
+        let mut ops = Vec::with_capacity(n_actions);
+        let mut adds = Vec::new();
         for a in 0..n_actions {
             if task.pre(a).is_empty() {
                 no_precondition.push(a as u32);
@@ -99,74 +164,108 @@ impl<'t> RelaxedExploration<'t> {
             for &f in task.pre(a) {
                 lists[f as usize].push(a as u32);
             }
+            let add_lo = adds.len() as u32;
+            adds.extend_from_slice(task.add(a));
+            ops.push(OpRecord {
+                add_lo,
+                add_hi: adds.len() as u32,
+                cost: task.cost(a),
+            });
         }
         let goal_facts = task.ground().goal.clone();
         let mut is_goal = vec![false; n_facts];
         for &g in &goal_facts {
             is_goal[g as usize] = true;
         }
+        let adds_total = adds.len();
+        assert!(
+            adds.iter().all(|&f| (f as usize) < n_facts),
+            "action effects must name facts of the task"
+        );
+        let op_template: Vec<OpState> = (0..n_actions)
+            .map(|a| OpState {
+                unsatisfied: task.pre(a).len() as u32,
+                cost: 0,
+            })
+            .collect();
         RelaxedExploration {
             task,
             combine,
+            ops,
+            adds,
             precondition_of: Rows::from_iter(lists.iter().map(Vec::as_slice)),
-            pre_count: (0..n_actions).map(|a| task.pre(a).len() as u32).collect(),
+            op_state: op_template.clone(),
+            op_template,
             no_precondition,
             is_goal,
             goal_facts,
-            fact_cost: vec![INF; n_facts],
-            supporter: vec![INF; n_facts],
-            unsatisfied: vec![0; n_actions],
-            action_cost: vec![0; n_actions],
-            queue: BucketQueue::default(),
+            facts: vec![UNREACHED; n_facts],
+            queue: BucketQueue::with_capacity(n_facts + adds_total),
         }
     }
 
     /// Computes fact costs from `state`. Returns `false` if some goal fact is unreachable.
     pub fn explore(&mut self, state: &PackedState) -> bool {
+        match self.combine {
+            Combine::Sum => self.explore_with::<false>(state),
+            Combine::Max => self.explore_with::<true>(state),
+        }
+    }
+
+    #[inline(always)]
+    fn explore_with<const MAX: bool>(&mut self, state: &PackedState) -> bool {
         let RelaxedExploration {
-            task,
-            combine,
+            ops,
+            adds,
             precondition_of,
-            pre_count,
+            op_template,
             no_precondition,
             is_goal,
             goal_facts,
-            fact_cost,
-            supporter,
-            unsatisfied,
-            action_cost,
+            facts,
+            op_state,
             queue,
+            ..
         } = self;
-        let task: &SearchTask = task;
-        fact_cost.fill(INF);
-        unsatisfied.copy_from_slice(pre_count);
-        action_cost.fill(0);
+        facts.fill(UNREACHED);
+        op_state.copy_from_slice(op_template);
         queue.clear();
+        let n_facts = facts.len();
         for (w, &word) in state.iter().enumerate() {
             let mut bits = word;
             while bits != 0 {
                 let f = w * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                if f < fact_cost.len() {
-                    fact_cost[f] = 0;
-                    supporter[f] = INF;
+                if f < n_facts {
+                    facts[f].cost = 0;
                     queue.push(0, f as u32);
                 }
             }
         }
-        let mut reach =
-            |a: usize, action_cost: &[u32], fact_cost: &mut [u32], queue: &mut BucketQueue| {
-                let cost = action_cost[a].saturating_add(task.cost(a));
-                for &q in task.add(a) {
-                    if cost < fact_cost[q as usize] {
-                        fact_cost[q as usize] = cost;
-                        supporter[q as usize] = a as u32;
+        // SAFETY (for every unchecked access below): fact indices come from the task's lists
+        // and are < |F| = facts.len(); action indices come from `precondition_of` and
+        // `no_precondition`, built from the same task, and are < |A| = ops.len() =
+        // op_state.len(); add ranges were built from `adds` itself. `new` checks these.
+        macro_rules! reach {
+            ($a:expr) => {{
+                let a = $a;
+                let op = unsafe { *ops.get_unchecked(a) };
+                let cost = unsafe { op_state.get_unchecked(a) }
+                    .cost
+                    .saturating_add(op.cost);
+                let effects = unsafe { adds.get_unchecked(op.add_lo as usize..op.add_hi as usize) };
+                for &q in effects {
+                    let fq = unsafe { facts.get_unchecked_mut(q as usize) };
+                    if cost < fq.cost {
+                        fq.cost = cost;
+                        fq.supporter = a as u32;
                         queue.push(cost, q);
                     }
                 }
-            };
+            }};
+        }
         for &a in no_precondition.iter() {
-            reach(a as usize, action_cost, fact_cost, queue);
+            reach!(a as usize);
         }
         let mut goals_left = goal_facts.len();
         if goals_left == 0 {
@@ -174,24 +273,26 @@ impl<'t> RelaxedExploration<'t> {
         }
         while let Some((c, f)) = queue.pop() {
             let f = f as usize;
-            if c > fact_cost[f] {
+            if c > unsafe { facts.get_unchecked(f) }.cost {
                 continue;
             }
-            if is_goal[f] {
+            if unsafe { *is_goal.get_unchecked(f) } {
                 goals_left -= 1;
                 if goals_left == 0 {
                     return true;
                 }
             }
-            for &a in precondition_of.row(f) {
+            for &a in unsafe { precondition_of.row_unchecked(f) } {
                 let a = a as usize;
-                action_cost[a] = match combine {
-                    Combine::Sum => action_cost[a].saturating_add(c),
-                    Combine::Max => action_cost[a].max(c),
+                let st = unsafe { op_state.get_unchecked_mut(a) };
+                st.cost = if MAX {
+                    st.cost.max(c)
+                } else {
+                    st.cost.saturating_add(c)
                 };
-                unsatisfied[a] -= 1;
-                if unsatisfied[a] == 0 {
-                    reach(a, action_cost, fact_cost, queue);
+                st.unsatisfied -= 1;
+                if st.unsatisfied == 0 {
+                    reach!(a);
                 }
             }
         }
@@ -200,7 +301,7 @@ impl<'t> RelaxedExploration<'t> {
 
     /// Sum (hadd) or max (hmax) of the goal facts' costs after [`explore`](Self::explore).
     pub fn goal_cost(&self) -> u32 {
-        let costs = self.goal_facts.iter().map(|&g| self.fact_cost[g as usize]);
+        let costs = self.goal_facts.iter().map(|&g| self.facts[g as usize].cost);
         match self.combine {
             Combine::Sum => costs.fold(0u32, |a, c| a.saturating_add(c)),
             Combine::Max => costs.max().unwrap_or(0),
@@ -211,10 +312,16 @@ impl<'t> RelaxedExploration<'t> {
         &self.goal_facts
     }
 
-    /// Whether a fact holds in the explored state itself (cost 0).
+    /// The relaxed cost of fact `f` after [`explore`](Self::explore) (`u32::MAX`: unreached).
     #[inline]
-    pub fn is_true(&self, f: u32) -> bool {
-        self.fact_cost[f as usize] == 0
+    pub fn cost(&self, f: u32) -> u32 {
+        self.facts[f as usize].cost
+    }
+
+    /// The best supporter of fact `f` (`u32::MAX` for facts true in the state).
+    #[inline]
+    pub fn supporter(&self, f: u32) -> u32 {
+        self.facts[f as usize].supporter
     }
 }
 

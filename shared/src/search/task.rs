@@ -34,6 +34,22 @@ impl Rows {
         &self.data[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
 
+    /// As [`row`](Self::row) for an index known to be in range.
+    ///
+    /// # Safety
+    /// `i < self.len()`.
+    #[inline(always)]
+    pub unsafe fn row_unchecked(&self, i: usize) -> &[u32] {
+        debug_assert!(i < self.len());
+        // SAFETY: offsets are monotone and end at data.len() (see `from_iter`); i + 1 is a
+        // valid offset index by the caller's contract.
+        unsafe {
+            let lo = *self.offsets.get_unchecked(i) as usize;
+            let hi = *self.offsets.get_unchecked(i + 1) as usize;
+            self.data.get_unchecked(lo..hi)
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.offsets.len() - 1
     }
