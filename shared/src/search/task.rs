@@ -84,7 +84,7 @@ impl<'g> SearchTask<'g> {
     /// ```
     /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
     /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p ?x) (q ?x)) (:action a :parameters (?x) :precondition (p ?x) :effect (q ?x)))");
-    /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects o1 o2) (:init (p o1) (p o2)) (:goal (q o1)))");
+    /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects o1 o2) (:init (p o1) (p o2)) (:goal (and (q o1) (q o2))))");
     /// let g = ground(&parse_task(&d, &p).unwrap().0);
     /// let view = SearchTask::restricted(&g, &[1]);
     /// assert_eq!(view.num_actions(), 1);
