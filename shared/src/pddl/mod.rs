@@ -54,3 +54,6 @@ pub fn load_task(
     let p = SourceFile::read(problem)?;
     parse_task(&d, &p)
 }
+
+#[cfg(test)]
+mod tests;

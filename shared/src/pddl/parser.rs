@@ -227,6 +227,20 @@ impl<'a> Parser<'a> {
                 i += 2;
                 continue;
             }
+            // `?x -ball` (PDDLGym's easygripper) reads as the one word `-ball`; Fast Downward
+            // refuses it too. Say what is wrong instead of "expected a variable" or, in an
+            // object list, silently declaring an object named `-ball`.
+            if let SExpr::Atom(t, s) = &items[i] {
+                if t.len() > 1 && t.starts_with('-') {
+                    return Err(self.err(
+                        *s,
+                        format!(
+                            "`{t}` is one word: write `- {}` with a space after the type separator `-`",
+                            &t[1..]
+                        ),
+                    ));
+                }
+            }
             let n = if variables {
                 self.variable(&items[i])?
             } else {
