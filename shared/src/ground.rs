@@ -614,7 +614,8 @@ fn prune_irrelevant(task: &mut GroundTask) {
 
 /// Keeps the first of actions with identical preconditions and effects.
 fn remove_duplicates(task: &mut GroundTask) {
-    let mut seen: FxHashSet<(Vec<u32>, Vec<u32>, Vec<u32>, Vec<u32>)> = FxHashSet::default();
+    type Body = (Vec<u32>, Vec<u32>, Vec<u32>, Vec<u32>);
+    let mut seen: FxHashSet<Body> = FxHashSet::default();
     let before = task.actions.len();
     task.actions.retain(|a| {
         seen.insert((

@@ -8,6 +8,7 @@
 //! - [`search`]: packed states, the state registry, successor generation, A* and GBFS;
 //! - [`heuristic`]: hFF, hadd, hmax and goal count over the delete relaxation;
 //! - [`validate`]: plan checking against the *lifted* model, independent of grounding;
+//! - [`plahx`]: the PLAHX population search over action subspaces;
 //! - [`plan`]: reading and writing plans in the IPC format;
 //! - [`planner`]: one entry point that grounds, searches and validates.
 
@@ -15,6 +16,7 @@ pub mod abstraction;
 pub mod ground;
 pub mod heuristic;
 pub mod pddl;
+pub mod plahx;
 pub mod plan;
 pub mod planner;
 pub mod search;

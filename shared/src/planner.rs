@@ -7,6 +7,7 @@
 use crate::ground::{ground, GroundTask};
 use crate::heuristic::HeuristicKind;
 use crate::pddl::LiftedTask;
+use crate::plahx::{self, PlahxConfig, PlahxReport, RunLimits, StopReason};
 use crate::search::{self, LimitKind, Outcome, SearchOptions, SearchStats, SearchTask};
 use crate::validate::{validate_names, Verdict};
 use serde::{Deserialize, Serialize};
@@ -65,6 +66,76 @@ pub struct PlanReport {
     /// Why the task is unsolvable, or what went wrong.
     pub reason: Option<String>,
     pub search: SearchStats,
+    /// The population search's metrics (`--planner plahx` only).
+    pub plahx: Option<PlahxReport>,
+}
+
+impl PlanReport {
+    fn empty(task: &GroundTask) -> PlanReport {
+        PlanReport {
+            status: Status::NoPlan,
+            plan: Vec::new(),
+            length: 0,
+            cost: 0,
+            limit: None,
+            expanded: 0,
+            generated: 0,
+            evaluated: 0,
+            ground_actions: task.stats.actions,
+            ground_facts: task.stats.facts,
+            grounding_seconds: task.stats.seconds,
+            search_seconds: 0.0,
+            total_seconds: 0.0,
+            reason: None,
+            search: SearchStats::default(),
+            plahx: None,
+        }
+    }
+}
+
+/// Runs the PLAHX population search and validates its plan on the lifted task.
+pub fn plahx_and_validate(
+    lifted: &LiftedTask,
+    task: &GroundTask,
+    config: &PlahxConfig,
+    limits: &RunLimits,
+    started: Instant,
+) -> Result<PlanReport, String> {
+    let mut report = PlanReport::empty(task);
+    let mut r = plahx::run(task, config, limits)?;
+    report.expanded = r.expansions + r.fallback_expansions;
+    report.generated = r.generated;
+    report.evaluated = r.evaluated;
+    report.search_seconds = r.seconds;
+    if let Some(plan) = &r.plan {
+        let names: Vec<String> = plan
+            .iter()
+            .map(|&a| task.actions[a as usize].name.clone())
+            .collect();
+        accept_plan(lifted, names, &mut report);
+    } else if r.proved_unsolvable {
+        report.status = Status::Unsolvable;
+        report.reason = Some(
+            task.unsolvable
+                .clone()
+                .unwrap_or_else(|| "the fallback search exhausted the state space".into()),
+        );
+    } else {
+        report.status = match r.stop_reason {
+            StopReason::TimeLimit => {
+                report.limit = Some(LimitKind::Time);
+                Status::Limit
+            }
+            StopReason::Cancelled => Status::Cancelled,
+            _ => Status::NoPlan,
+        };
+    }
+    // Plans are reported by name above; the indices only repeat them.
+    r.plan = None;
+    r.archive.iter_mut().for_each(|a| a.plan.clear());
+    report.plahx = Some(r);
+    report.total_seconds = started.elapsed().as_secs_f64();
+    Ok(report)
 }
 
 /// Runs one search configuration on a ground task and validates the plan on the lifted task.
@@ -76,23 +147,7 @@ pub fn search_and_validate(
     options: &SearchOptions,
     started: Instant,
 ) -> PlanReport {
-    let mut report = PlanReport {
-        status: Status::NoPlan,
-        plan: Vec::new(),
-        length: 0,
-        cost: 0,
-        limit: None,
-        expanded: 0,
-        generated: 0,
-        evaluated: 0,
-        ground_actions: task.stats.actions,
-        ground_facts: task.stats.facts,
-        grounding_seconds: task.stats.seconds,
-        search_seconds: 0.0,
-        total_seconds: 0.0,
-        reason: None,
-        search: SearchStats::default(),
-    };
+    let mut report = PlanReport::empty(task);
     if let Some(why) = &task.unsolvable {
         report.status = Status::Unsolvable;
         report.reason = Some(why.clone());

@@ -79,7 +79,7 @@ impl Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Find a plan for a PDDL domain and problem, validate it, and print it.
-    Plan(plan::PlanArgs),
+    Plan(Box<plan::PlanArgs>),
     /// Check a plan against a domain and problem (independent of the planner's grounding).
     Validate(validate::ValidateArgs),
     /// Ground a task and report its size (|A| ground actions, |F| facts).
@@ -90,7 +90,7 @@ enum Command {
 
 pub fn run(cli: Cli) -> Exit {
     match cli.command {
-        Command::Plan(a) => plan::run(a),
+        Command::Plan(a) => plan::run(*a),
         Command::Validate(a) => validate::run(a),
         Command::Ground(a) => ground::run(a),
         Command::Bench(a) => bench::run(a),

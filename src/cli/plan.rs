@@ -6,8 +6,9 @@ use clap::Args;
 use plahx_core::ground::ground;
 use plahx_core::heuristic::HeuristicKind;
 use plahx_core::pddl::SourceFile;
+use plahx_core::plahx::{BoundSharing, ConflictMode, PlahxConfig, RunLimits, SubspaceLimit};
 use plahx_core::plan::format_plan;
-use plahx_core::planner::{search_and_validate, Algorithm, PlanReport, Status};
+use plahx_core::planner::{plahx_and_validate, search_and_validate, Algorithm, PlanReport, Status};
 use plahx_core::search::{LimitKind, Limits, SearchOptions};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -34,17 +35,19 @@ pub struct PlanArgs {
     /// Plan a bundled task instead of files (`--example list` shows them).
     #[arg(long, conflicts_with_all = ["domain", "problem"])]
     example: Option<String>,
-    /// Search algorithm.
-    #[arg(long, default_value = "astar", value_parser = ["astar", "gbfs"])]
+    /// Planner: plahx (the population search over action subspaces), astar or gbfs (one
+    /// search over all actions).
+    #[arg(long, default_value = "plahx", value_parser = ["plahx", "astar", "gbfs"])]
     planner: String,
-    /// Heuristic: ff (hFF), add (hadd), max (hmax, admissible: optimal plans with astar),
-    /// goalcount, blind.
+    /// Heuristic of astar/gbfs: ff (hFF), add (hadd), max (hmax, admissible: optimal plans
+    /// with astar), goalcount, blind. plahx always uses hFF.
     #[arg(long, default_value = "ff")]
     heuristic: HeuristicKind,
     /// Search time limit in seconds.
     #[arg(long, value_name = "S")]
     time_limit: Option<f64>,
-    /// Maximum number of expansions.
+    /// Maximum number of expansions (astar/gbfs; ignored by plahx, whose effort is set by
+    /// --local-expansions and --population-expansions).
     #[arg(long, value_name = "N")]
     node_limit: Option<u64>,
     /// Approximate search memory limit in MiB.
@@ -56,6 +59,116 @@ pub struct PlanArgs {
     /// Print one JSON object with the plan and statistics on standard output.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    plahx: PlahxFlags,
+}
+
+/// The PLAHX parameters (the paper's Table 5 and this implementation's additions). A flag
+/// overrides the `--config` file, which overrides the paper's defaults.
+#[derive(Args, Debug, Default)]
+#[command(next_help_heading = "PLAHX (--planner plahx)")]
+struct PlahxFlags {
+    /// TOML file with any of the keys below (snake_case), e.g. `population = 6`.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// N_pop: population size [paper: 20].
+    #[arg(long, value_name = "N")]
+    pop: Option<usize>,
+    /// l_max: the largest subspace genome, `half` = ⌊|A|/2⌋ [paper: half].
+    #[arg(long, value_name = "N|half")]
+    max_subspace: Option<SubspaceLimit>,
+    /// M: maximum generations [paper: 100].
+    #[arg(long, value_name = "M")]
+    generations: Option<usize>,
+    /// N_stop: stop when the archive holds this many plans [paper: 2].
+    #[arg(long, value_name = "N")]
+    stop_after: Option<usize>,
+    /// p_mut = BASE + (M − m)/(DIVISOR·M): the base [paper: 0.05].
+    #[arg(long, value_name = "P")]
+    mutation_base: Option<f64>,
+    /// p_mut's divisor [paper: 10].
+    #[arg(long, value_name = "D")]
+    mutation_divisor: Option<f64>,
+    /// ρ = RHO0·e^(−DECAY·m): the magnitude [paper: 0.1].
+    #[arg(long, value_name = "R")]
+    rho0: Option<f64>,
+    /// ρ's decay per generation [paper: 0.025].
+    #[arg(long, value_name = "D")]
+    rho_decay: Option<f64>,
+    /// τ, the penalty's decay rate [paper: 200].
+    #[arg(long, value_name = "T")]
+    tau: Option<f64>,
+    /// ℓ_b, the lowest compatibility weight [paper: 0.1].
+    #[arg(long, value_name = "W")]
+    weight_floor: Option<f64>,
+    /// Sub-populations with ring migration [default: 1].
+    #[arg(long, value_name = "K")]
+    islands: Option<usize>,
+    /// Migrate every K generations [default: 5].
+    #[arg(long, value_name = "K")]
+    migrate_every: Option<usize>,
+    /// Individuals per migration [default: 1].
+    #[arg(long, value_name = "N")]
+    migrants: Option<usize>,
+    /// Random seed [default: 0].
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// Threads for local searches [default: 1].
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Expansion budget of one local search [default: 10000].
+    #[arg(long, value_name = "N")]
+    local_expansions: Option<u64>,
+    /// Expansion budget of the whole population phase, 0 = none [default: 200000].
+    #[arg(long, value_name = "N")]
+    population_expansions: Option<u64>,
+    /// When local searches see each other's plans: generation (bound fixed per generation,
+    /// thread-independent) or immediate [default: generation].
+    #[arg(long, value_name = "WHEN", value_parser = ["generation", "immediate"])]
+    bound_sharing: Option<String>,
+    /// Do not fall back to a full-space search when M generations find nothing.
+    #[arg(long)]
+    no_fallback: bool,
+    /// Switch the conflict recorder off (all compatibilities stay 1).
+    #[arg(long)]
+    no_conflicts: bool,
+}
+
+impl PlahxFlags {
+    fn config(&self) -> Result<PlahxConfig, String> {
+        let mut c = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+                PlahxConfig::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))?
+            }
+            None => PlahxConfig::default(),
+        };
+        macro_rules! set {
+            ($($flag:ident => $field:ident),*) => { $( if let Some(v) = self.$flag { c.$field = v; } )* };
+        }
+        set!(pop => population, max_subspace => max_subspace, generations => generations,
+             stop_after => stop_after, mutation_base => mutation_base,
+             mutation_divisor => mutation_divisor, rho0 => rho0, rho_decay => rho_decay, tau => tau,
+             weight_floor => weight_floor, islands => islands, migrate_every => migrate_every,
+             migrants => migrants, seed => seed, threads => threads,
+             local_expansions => local_expansions, population_expansions => population_expansions);
+        if let Some(b) = &self.bound_sharing {
+            c.bound_sharing = if b == "immediate" {
+                BoundSharing::Immediate
+            } else {
+                BoundSharing::Generation
+            };
+        }
+        if self.no_fallback {
+            c.fallback = false;
+        }
+        if self.no_conflicts {
+            c.conflicts = ConflictMode::Off;
+        }
+        c.check()?;
+        Ok(c)
+    }
 }
 
 pub fn run(a: PlanArgs) -> Exit {
@@ -87,17 +200,18 @@ pub fn run(a: PlanArgs) -> Exit {
         Ok(t) => t,
         Err(e) => return e,
     };
-    let algorithm: Algorithm = a.planner.parse().expect("clap restricts the values");
-    let options = SearchOptions {
-        limits: Limits {
-            time: a.time_limit.map(Duration::from_secs_f64),
-            expansions: a.node_limit,
-            memory_bytes: a.memory_limit.map(|m| m << 20),
-        },
-        bound: None,
-        cancel: Some(interrupt_flag()),
-        preferred_operators: algorithm == Algorithm::Gbfs,
+    let plahx_config = if a.planner == "plahx" {
+        match a.plahx.config() {
+            Ok(c) => Some(c),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Exit::InputError;
+            }
+        }
+    } else {
+        None
     };
+    let cancel = interrupt_flag();
     let task = ground(&lifted);
     tracing::info!(
         actions = task.stats.actions,
@@ -105,7 +219,35 @@ pub fn run(a: PlanArgs) -> Exit {
         seconds = task.stats.seconds,
         "grounded"
     );
-    let report = search_and_validate(&lifted, &task, algorithm, a.heuristic, &options, started);
+    let report = match plahx_config {
+        Some(config) => {
+            let limits = RunLimits {
+                time: a.time_limit.map(Duration::from_secs_f64),
+                cancel: Some(cancel),
+            };
+            match plahx_and_validate(&lifted, &task, &config, &limits, started) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return Exit::InputError;
+                }
+            }
+        }
+        None => {
+            let algorithm: Algorithm = a.planner.parse().expect("clap restricts the values");
+            let options = SearchOptions {
+                limits: Limits {
+                    time: a.time_limit.map(Duration::from_secs_f64),
+                    expansions: a.node_limit,
+                    memory_bytes: a.memory_limit.map(|m| m << 20),
+                },
+                cancel: Some(cancel),
+                preferred_operators: algorithm == Algorithm::Gbfs,
+                ..SearchOptions::default()
+            };
+            search_and_validate(&lifted, &task, algorithm, a.heuristic, &options, started)
+        }
+    };
     emit(&a, &report)
 }
 
@@ -153,6 +295,35 @@ fn emit(a: &PlanArgs, r: &PlanReport) -> Exit {
             }
         };
         eprintln!("{what}");
+        if let Some(p) = &r.plahx {
+            let source = match &p.source {
+                Some(plahx_core::plahx::PlanSource::Population {
+                    island,
+                    individual,
+                    generation,
+                }) => {
+                    format!("island {island}, individual {individual}, generation {generation}")
+                }
+                Some(plahx_core::plahx::PlanSource::Fallback) => "the full-space fallback".into(),
+                None => "nobody".into(),
+            };
+            eprintln!(
+                "plahx: plan from {source}; {} generations, {} local searches ({} memoised), stop: {:?}",
+                p.generations, p.local_searches, p.local_searches_memoised, p.stop_reason
+            );
+            eprintln!(
+                "plahx: |A| = {}, critical {}, |A^(i)| mean {:.1} max {}, |Ā^(i)| mean {:.1}, PSCR {:.3}, archive {}, f_global {:?}, cpu {:.3}s",
+                p.ground_actions,
+                p.critical_actions,
+                p.subspace_mean,
+                p.subspace_max,
+                p.effective_space_mean,
+                p.pscr,
+                p.archive_size,
+                p.f_global.iter().map(|b| b.value).collect::<Vec<_>>(),
+                p.cpu_seconds
+            );
+        }
         eprintln!(
             "|A| = {}, |F| = {}; expanded {}, generated {}, evaluated {}; grounding {:.3}s, search {:.3}s, total {:.3}s",
             r.ground_actions,

@@ -264,6 +264,8 @@ fn resource_limits_have_their_own_exit_codes() {
         s(&d),
         "-p",
         s(&p),
+        "--planner",
+        "astar",
         "--node-limit",
         "1",
         "--json",

@@ -193,7 +193,7 @@ impl<'t> RelaxedExploration<'t> {
             combine,
             ops,
             adds,
-            precondition_of: Rows::from_iter(lists.iter().map(Vec::as_slice)),
+            precondition_of: Rows::from_rows(lists.iter().map(Vec::as_slice)),
             op_state: op_template.clone(),
             op_template,
             no_precondition,

@@ -167,13 +167,13 @@ impl SourceFile {
         Diagnostic {
             severity,
             message: message.into(),
-            location: Some(Location {
+            location: Some(Box::new(Location {
                 file: self.name.clone(),
                 line,
                 column,
                 line_text: shown,
                 width: width.min(200),
-            }),
+            })),
             notes: Vec::new(),
         }
     }
@@ -202,7 +202,8 @@ pub struct Location {
 pub struct Diagnostic {
     pub severity: Severity,
     pub message: String,
-    pub location: Option<Location>,
+    /// Boxed: diagnostics travel in `Result`s, which stay small this way.
+    pub location: Option<Box<Location>>,
     pub notes: Vec<String>,
 }
 

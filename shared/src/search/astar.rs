@@ -15,8 +15,7 @@
 use super::registry::StateRegistry;
 use super::successor::SuccessorGenerator;
 use super::{
-    extract_plan, ActionSet, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask,
-    Watchdog,
+    extract_plan, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask, Trace, Watchdog,
 };
 use crate::heuristic::Heuristic;
 use std::cmp::Reverse;
@@ -56,7 +55,7 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     let mut op: Vec<u32> = Vec::new();
     let mut closed: Vec<bool> = Vec::new();
     let mut open: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
-    let mut applied = ActionSet::new(task.num_actions());
+    let mut trace = Trace::new(task.num_actions(), options.record_expanded_ops);
     let bound = || -> u32 { options.bound.as_ref().map_or(u32::MAX, |b| b.get()) };
     let key = |g: u32, h: u32| ((g as u64 + h as u64) << 32) | h as u64;
 
@@ -65,27 +64,25 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     let h0 = h.evaluate(&init);
     stats.evaluated += 1;
     stats.initial_h = h0;
+    stats.min_h = h0;
     g_of.push(0);
     h_of.push(h0.unwrap_or(DEAD));
     parent.push(0);
     op.push(u32::MAX);
     closed.push(false);
-    let finish = |outcome: Outcome,
-                  mut stats: SearchStats,
-                  registry: &StateRegistry,
-                  applied: &ActionSet| {
-        stats.registered_states = registry.len();
-        stats.distinct_applied_actions = applied.count();
-        stats.seconds = started.elapsed().as_secs_f64();
-        SearchResult { outcome, stats }
-    };
+    let finish =
+        |outcome: Outcome, mut stats: SearchStats, registry: &StateRegistry, trace: &Trace| {
+            stats.registered_states = registry.len();
+            stats.seconds = started.elapsed().as_secs_f64();
+            trace.result(task, outcome, stats)
+        };
     let Some(h0) = h0 else {
         stats.dead_ends += 1;
-        return finish(Outcome::Exhausted, stats, &registry, &applied);
+        return finish(Outcome::Exhausted, stats, &registry, &trace);
     };
     if h0 >= bound() {
         stats.pruned_by_bound += 1;
-        return finish(Outcome::BoundExhausted, stats, &registry, &applied);
+        return finish(Outcome::BoundExhausted, stats, &registry, &trace);
     }
     open.push(Reverse((key(0, h0), 0)));
 
@@ -102,7 +99,7 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
         let f = g + hs;
         if f >= bound() {
             stats.pruned_by_bound += 1 + open.len() as u64;
-            return finish(Outcome::BoundExhausted, stats, &registry, &applied);
+            return finish(Outcome::BoundExhausted, stats, &registry, &trace);
         }
         closed[s] = true;
         current.copy_from_slice(registry.get(id));
@@ -111,23 +108,21 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
             if let Some(b) = &options.bound {
                 b.offer(g);
             }
-            return finish(
-                Outcome::Solved { plan, cost: g },
-                stats,
-                &registry,
-                &applied,
-            );
+            return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace);
         }
         let wd = watchdog.check(stats.expanded, || {
             registry.bytes() + g_of.capacity() * 17 + open.capacity() * 16
         });
         if let Some(stop) = wd {
-            return finish(stop, stats, &registry, &applied);
+            return finish(stop, stats, &registry, &trace);
         }
         stats.expanded += 1;
+        if s != 0 {
+            trace.expanded_via(op[s]);
+        }
         successors.applicable(task, &current, &mut applicable);
         for &a in &applicable {
-            applied.insert(a);
+            trace.applied.insert(a);
             task.apply_into(a as usize, &current, &mut next);
             stats.generated += 1;
             let new_g = g + task.cost(a as usize);
@@ -147,6 +142,7 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
                     }
                     Some(hv) => {
                         h_of.push(hv);
+                        stats.min_h = Some(stats.min_h.map_or(hv, |m| m.min(hv)));
                         if new_g.saturating_add(hv) >= bound() {
                             stats.pruned_by_bound += 1;
                             pruned_any = true;
@@ -177,5 +173,5 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     } else {
         Outcome::Exhausted
     };
-    finish(outcome, stats, &registry, &applied)
+    finish(outcome, stats, &registry, &trace)
 }

@@ -10,8 +10,7 @@
 use super::registry::StateRegistry;
 use super::successor::SuccessorGenerator;
 use super::{
-    extract_plan, ActionSet, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask,
-    Watchdog,
+    extract_plan, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask, Trace, Watchdog,
 };
 use crate::heuristic::Heuristic;
 use std::cmp::Reverse;
@@ -46,7 +45,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
     let mut g_of: Vec<u32> = Vec::new();
     let mut parent: Vec<u32> = Vec::new();
     let mut op: Vec<u32> = Vec::new();
-    let mut applied = ActionSet::new(task.num_actions());
+    let mut trace = Trace::new(task.num_actions(), options.record_expanded_ops);
     // Entries: (h of parent, insertion order) → (parent id, action).
     type Entry = Reverse<(u32, u64, u32, u32)>;
     let mut lists: [BinaryHeap<Entry>; 2] = [BinaryHeap::new(), BinaryHeap::new()];
@@ -54,15 +53,12 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
     let mut seq: u64 = 0;
     let mut best_h = u32::MAX;
 
-    let finish = |outcome: Outcome,
-                  mut stats: SearchStats,
-                  registry: &StateRegistry,
-                  applied: &ActionSet| {
-        stats.registered_states = registry.len();
-        stats.distinct_applied_actions = applied.count();
-        stats.seconds = started.elapsed().as_secs_f64();
-        SearchResult { outcome, stats }
-    };
+    let finish =
+        |outcome: Outcome, mut stats: SearchStats, registry: &StateRegistry, trace: &Trace| {
+            stats.registered_states = registry.len();
+            stats.seconds = started.elapsed().as_secs_f64();
+            trace.result(task, outcome, stats)
+        };
 
     let mut current = task.initial_state();
     let mut next = vec![0u64; words];
@@ -100,14 +96,10 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
             match hv {
                 None => stats.dead_ends += 1,
                 Some(hv) => {
+                    stats.min_h = Some(stats.min_h.map_or(hv, |m| m.min(hv)));
                     if task.is_goal(&current) {
                         let plan = extract_plan(task, &parent, &op, id);
-                        return finish(
-                            Outcome::Solved { plan, cost: g },
-                            stats,
-                            &registry,
-                            &applied,
-                        );
+                        return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace);
                     }
                     if hv < best_h {
                         best_h = hv;
@@ -120,9 +112,12 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                             + g_of.capacity() * 12
                             + (lists[0].len() + lists[1].len()) * 24
                     }) {
-                        return finish(stop, stats, &registry, &applied);
+                        return finish(stop, stats, &registry, &trace);
                     }
                     stats.expanded += 1;
+                    if a != u32::MAX {
+                        trace.expanded_via(a);
+                    }
                     expand = true;
                     successors.applicable(task, &current, &mut applicable);
                     if options.preferred_operators {
@@ -132,7 +127,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                         }
                     }
                     for &a in &applicable {
-                        applied.insert(a);
+                        trace.applied.insert(a);
                         seq += 1;
                         lists[0].push(Reverse((hv, seq, id, a)));
                         if is_preferred[a as usize] {
@@ -148,7 +143,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
         let _ = expand;
         // Pop the next entry from the less-used non-empty list.
         let choice = match (lists[0].is_empty(), lists[1].is_empty()) {
-            (true, true) => return finish(Outcome::Exhausted, stats, &registry, &applied),
+            (true, true) => return finish(Outcome::Exhausted, stats, &registry, &trace),
             (false, true) => 0,
             (true, false) => 1,
             (false, false) => usize::from(priority[1] < priority[0]),

@@ -83,6 +83,8 @@ pub struct SearchOptions {
     pub cancel: Option<Arc<AtomicBool>>,
     /// Use the heuristic's preferred operators (GBFS only).
     pub preferred_operators: bool,
+    /// Report the actions that generated expanded states ([`SearchResult::expanded_ops`]).
+    pub record_expanded_ops: bool,
 }
 
 /// How a search ended.
@@ -117,6 +119,8 @@ pub struct SearchStats {
     pub distinct_applied_actions: usize,
     pub registered_states: usize,
     pub initial_h: Option<u32>,
+    /// The lowest h of any evaluated state (how close the search got to a goal).
+    pub min_h: Option<u32>,
     pub seconds: f64,
 }
 
@@ -124,6 +128,9 @@ pub struct SearchStats {
 pub struct SearchResult {
     pub outcome: Outcome,
     pub stats: SearchStats,
+    /// Global indices of the actions that generated an expanded state, ascending (only with
+    /// [`SearchOptions::record_expanded_ops`]).
+    pub expanded_ops: Vec<u32>,
 }
 
 impl SearchResult {
@@ -201,6 +208,51 @@ pub(crate) fn extract_plan(task: &SearchTask, parent: &[u32], op: &[u32], goal: 
     plan
 }
 
+/// What a search remembers about the actions it used.
+pub(crate) struct Trace {
+    pub(crate) applied: ActionSet,
+    expanded_ops: Option<ActionSet>,
+}
+
+impl Trace {
+    pub(crate) fn new(actions: usize, record_expanded_ops: bool) -> Trace {
+        Trace {
+            applied: ActionSet::new(actions),
+            expanded_ops: record_expanded_ops.then(|| ActionSet::new(actions)),
+        }
+    }
+
+    #[inline]
+    pub(crate) fn expanded_via(&mut self, local_action: u32) {
+        if let Some(e) = &mut self.expanded_ops {
+            e.insert(local_action);
+        }
+    }
+
+    pub(crate) fn result(
+        &self,
+        task: &SearchTask,
+        outcome: Outcome,
+        mut stats: SearchStats,
+    ) -> SearchResult {
+        stats.distinct_applied_actions = self.applied.count();
+        let expanded_ops = self
+            .expanded_ops
+            .as_ref()
+            .map(|e| {
+                e.members()
+                    .map(|a| task.global_action(a as usize))
+                    .collect()
+            })
+            .unwrap_or_default();
+        SearchResult {
+            outcome,
+            stats,
+            expanded_ops,
+        }
+    }
+}
+
 /// A bitset over local action indices.
 pub(crate) struct ActionSet(Vec<u64>);
 
@@ -214,6 +266,13 @@ impl ActionSet {
     }
     pub(crate) fn count(&self) -> usize {
         self.0.iter().map(|w| w.count_ones() as usize).sum()
+    }
+    pub(crate) fn members(&self) -> impl Iterator<Item = u32> + '_ {
+        self.0.iter().enumerate().flat_map(|(w, &word)| {
+            (0..64)
+                .filter(move |b| word >> b & 1 == 1)
+                .map(move |b| w as u32 * 64 + b)
+        })
     }
 }
 

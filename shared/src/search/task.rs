@@ -17,7 +17,7 @@ pub struct Rows {
 }
 
 impl Rows {
-    pub fn from_iter<'a>(rows: impl Iterator<Item = &'a [u32]>) -> Rows {
+    pub fn from_rows<'a>(rows: impl Iterator<Item = &'a [u32]>) -> Rows {
         let mut r = Rows {
             offsets: vec![0],
             data: Vec::new(),
@@ -41,7 +41,7 @@ impl Rows {
     #[inline(always)]
     pub unsafe fn row_unchecked(&self, i: usize) -> &[u32] {
         debug_assert!(i < self.len());
-        // SAFETY: offsets are monotone and end at data.len() (see `from_iter`); i + 1 is a
+        // SAFETY: offsets are monotone and end at data.len() (see `from_rows`); i + 1 is a
         // valid offset index by the caller's contract.
         unsafe {
             let lo = *self.offsets.get_unchecked(i) as usize;
@@ -97,10 +97,10 @@ impl<'g> SearchTask<'g> {
         let a = |i: &u32| &ground.actions[*i as usize];
         SearchTask {
             ground,
-            pre: Rows::from_iter(actions.iter().map(|i| a(i).pre.as_slice())),
-            pre_neg: Rows::from_iter(actions.iter().map(|i| a(i).pre_neg.as_slice())),
-            add: Rows::from_iter(actions.iter().map(|i| a(i).add.as_slice())),
-            del: Rows::from_iter(actions.iter().map(|i| a(i).del.as_slice())),
+            pre: Rows::from_rows(actions.iter().map(|i| a(i).pre.as_slice())),
+            pre_neg: Rows::from_rows(actions.iter().map(|i| a(i).pre_neg.as_slice())),
+            add: Rows::from_rows(actions.iter().map(|i| a(i).add.as_slice())),
+            del: Rows::from_rows(actions.iter().map(|i| a(i).del.as_slice())),
             cost: actions.iter().map(|i| a(i).cost).collect(),
             has_negative_preconditions: actions.iter().any(|i| !a(i).pre_neg.is_empty()),
             words: words_for(ground.facts.len()),

@@ -1,0 +1,250 @@
+//! Parameters of the PLAHX planner: the paper's Table 5 plus the choices this implementation
+//! adds (islands, budgets, ablation switches). Every field is a key of the TOML config file
+//! (`plahx plan --config FILE`) and has the paper's value as its default.
+//!
+//! ```toml
+//! population = 20          # N_pop
+//! max_subspace = "half"    # l_max: "half" = ⌊|A|/2⌋, or a number
+//! generations = 100        # M
+//! stop_after = 2           # N_stop
+//! mutation_base = 0.05     # p_mut = mutation_base + (M − m)/(mutation_divisor · M)
+//! mutation_divisor = 10.0
+//! rho0 = 0.1               # ρ = rho0 · e^(−rho_decay · m)
+//! rho_decay = 0.025
+//! tau = 200.0              # τ
+//! weight_floor = 0.1       # ℓ_b
+//! islands = 1              # this implementation's additions follow
+//! migrate_every = 5
+//! migrants = 1
+//! seed = 0
+//! threads = 1
+//! fallback = true
+//! conflicts = "search"     # or "off"
+//! bound_sharing = "generation"   # or "immediate"
+//! local_expansions = 10000
+//! population_expansions = 200000
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// l_max: the largest genome length.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SubspaceLimit {
+    /// ⌊|A|/2⌋ (the paper's default), written `"half"`.
+    Half(HalfMarker),
+    Fixed(usize),
+}
+
+/// The string `"half"` in TOML/JSON.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HalfMarker {
+    Half,
+}
+
+impl Default for SubspaceLimit {
+    fn default() -> Self {
+        SubspaceLimit::Half(HalfMarker::Half)
+    }
+}
+
+impl SubspaceLimit {
+    /// l_max for a task with `actions` ground actions.
+    ///
+    /// ```
+    /// use plahx_core::plahx::SubspaceLimit;
+    /// assert_eq!(SubspaceLimit::default().resolve(45), 22);
+    /// assert_eq!(SubspaceLimit::Fixed(7).resolve(45), 7);
+    /// ```
+    pub fn resolve(self, actions: usize) -> usize {
+        match self {
+            SubspaceLimit::Half(_) => actions / 2,
+            SubspaceLimit::Fixed(n) => n,
+        }
+    }
+}
+
+impl std::str::FromStr for SubspaceLimit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "half" {
+            return Ok(SubspaceLimit::default());
+        }
+        s.parse::<usize>()
+            .map(SubspaceLimit::Fixed)
+            .map_err(|_| format!("expected `half` or a number, found `{s}`"))
+    }
+}
+
+/// Where the conflict recorder observes precondition conflicts (see DESIGN.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ConflictMode {
+    /// In each local search: when a state reached by action a_k is expanded, every subspace
+    /// action whose precondition a_k deleted conflicts with a_k.
+    #[default]
+    Search,
+    /// No conflict recording (ablation): all weights stay 1, sampling is uniform.
+    Off,
+}
+
+/// When local searches see a plan found by another local search (see DESIGN.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum BoundSharing {
+    /// Every local search of generation m is bounded by f_global as it stood when the
+    /// generation began; plans found during the generation lower f_global for the next one.
+    /// This is what the paper's concurrent searches see when they run at once, and it makes a
+    /// run independent of the thread count.
+    #[default]
+    Generation,
+    /// A plan lowers the bound of all concurrent and later local searches at once (fewer
+    /// expansions; with several threads the result depends on timing).
+    Immediate,
+}
+
+/// The planner's configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlahxConfig {
+    /// N_pop: individuals in the whole population (all islands together).
+    pub population: usize,
+    /// l_max: the largest genome length.
+    pub max_subspace: SubspaceLimit,
+    /// M: the maximum number of generations.
+    pub generations: usize,
+    /// N_stop: stop once the archive holds this many plans.
+    pub stop_after: usize,
+    /// p_mut = mutation_base + (M − m) / (mutation_divisor · M).
+    pub mutation_base: f64,
+    pub mutation_divisor: f64,
+    /// ρ(m) = rho0 · e^(−rho_decay · m).
+    pub rho0: f64,
+    pub rho_decay: f64,
+    /// τ: the decay rate of the penalty.
+    pub tau: f64,
+    /// ℓ_b: the lower bound of a compatibility weight.
+    pub weight_floor: f64,
+    /// Sub-populations; individuals are split evenly.
+    pub islands: usize,
+    /// Migrate every this many generations (ring topology).
+    pub migrate_every: usize,
+    /// Individuals each island sends per migration (its best; they replace the receiver's worst).
+    pub migrants: usize,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Worker threads for local searches.
+    pub threads: usize,
+    /// If M generations end with an empty archive, search the full action space.
+    pub fallback: bool,
+    pub conflicts: ConflictMode,
+    pub bound_sharing: BoundSharing,
+    /// Expansion budget of one local search (the paper leaves it open; subspace searches
+    /// are meant to be small).
+    pub local_expansions: u64,
+    /// Expansion budget of all local searches together; when spent, the population phase
+    /// ends as if M generations had passed (and the fallback runs). The paper bounds
+    /// generations only, which on tasks larger than its own lets one generation cost more
+    /// than a full search. 0 = unlimited.
+    pub population_expansions: u64,
+}
+
+impl Default for PlahxConfig {
+    fn default() -> Self {
+        PlahxConfig {
+            population: 20,
+            max_subspace: SubspaceLimit::default(),
+            generations: 100,
+            stop_after: 2,
+            mutation_base: 0.05,
+            mutation_divisor: 10.0,
+            rho0: 0.1,
+            rho_decay: 0.025,
+            tau: 200.0,
+            weight_floor: 0.1,
+            islands: 1,
+            migrate_every: 5,
+            migrants: 1,
+            seed: 0,
+            threads: 1,
+            fallback: true,
+            conflicts: ConflictMode::Search,
+            bound_sharing: BoundSharing::Generation,
+            local_expansions: 10_000,
+            population_expansions: 200_000,
+        }
+    }
+}
+
+impl PlahxConfig {
+    /// p_mut at generation m (1-based).
+    ///
+    /// ```
+    /// let c = plahx_core::plahx::PlahxConfig::default();
+    /// assert!((c.mutation_probability(100) - 0.05).abs() < 1e-12);
+    /// assert!((c.mutation_probability(0) - 0.15).abs() < 1e-12);
+    /// ```
+    pub fn mutation_probability(&self, m: usize) -> f64 {
+        let big_m = self.generations.max(1) as f64;
+        let m = (m as f64).min(big_m);
+        (self.mutation_base + (big_m - m) / (self.mutation_divisor * big_m)).clamp(0.0, 1.0)
+    }
+
+    /// ρ at generation m.
+    pub fn rho(&self, m: usize) -> f64 {
+        self.rho0 * (-self.rho_decay * m as f64).exp()
+    }
+
+    /// Reads a TOML config file's text; unknown keys are errors.
+    ///
+    /// ```
+    /// use plahx_core::plahx::{PlahxConfig, SubspaceLimit};
+    /// let c = PlahxConfig::from_toml("population = 6\nmax_subspace = 11\n").unwrap();
+    /// assert_eq!((c.population, c.max_subspace), (6, SubspaceLimit::Fixed(11)));
+    /// assert!(PlahxConfig::from_toml("populaton = 6").unwrap_err().contains("populaton"));
+    /// ```
+    pub fn from_toml(text: &str) -> Result<PlahxConfig, String> {
+        let c: PlahxConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+        c.check()?;
+        Ok(c)
+    }
+
+    /// Rejects values the method cannot run with, naming the field.
+    pub fn check(&self) -> Result<(), String> {
+        let bad = |field: &str, why: &str| Err(format!("invalid `{field}`: {why}"));
+        if self.population == 0 {
+            return bad("population", "must be at least 1");
+        }
+        if self.islands == 0 || self.islands > self.population {
+            return bad("islands", "must be between 1 and the population size");
+        }
+        if self.stop_after == 0 {
+            return bad("stop_after", "must be at least 1");
+        }
+        if self.threads == 0 {
+            return bad("threads", "must be at least 1");
+        }
+        if self.migrate_every == 0 {
+            return bad("migrate_every", "must be at least 1");
+        }
+        if self.tau.is_nan() || self.tau <= 0.0 {
+            return bad("tau", "must be positive");
+        }
+        if !(0.0..=1.0).contains(&self.weight_floor) {
+            return bad("weight_floor", "must be within [0, 1]");
+        }
+        if self.mutation_divisor.is_nan() || self.mutation_divisor <= 0.0 {
+            return bad("mutation_divisor", "must be positive");
+        }
+        if self.rho0.is_nan() || self.rho0 < 0.0 {
+            return bad("rho0", "must not be negative");
+        }
+        if let SubspaceLimit::Fixed(n) = self.max_subspace {
+            if n < 1 {
+                return bad("max_subspace", "must be at least 1");
+            }
+        }
+        Ok(())
+    }
+}

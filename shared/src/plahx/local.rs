@@ -1,0 +1,134 @@
+//! Local search: A* + hFF inside one subspace A^(i) ∪ critical, pruned by f_global, and the
+//! precondition conflicts it observes.
+
+use super::conflicts::ConflictEvent;
+use crate::ground::GroundTask;
+use crate::heuristic::FfHeuristic;
+use crate::search::{astar, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// How good a subspace proved to be; lower is better. Ordered: solved before unsolved, then
+/// by plan cost (solved) or by the lowest h reached (unsolved), then by subspace size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Fitness {
+    pub unsolved: bool,
+    /// Plan cost if solved, else the lowest h the search reached (u32::MAX: a dead end).
+    pub score: u32,
+    pub subspace: u32,
+}
+
+impl Fitness {
+    /// The fitness of a member never evaluated.
+    pub const UNKNOWN: Fitness = Fitness {
+        unsolved: true,
+        score: u32::MAX,
+        subspace: u32::MAX,
+    };
+}
+
+/// The result of one local search.
+#[derive(Clone, Debug)]
+pub struct LocalResult {
+    /// A plan (global action indices) and its cost, if the subspace holds one under the bound.
+    pub plan: Option<(Vec<u32>, u32)>,
+    pub fitness: Fitness,
+    pub subspace_size: usize,
+    pub stats: SearchStats,
+    /// Set when the memo answered instead of a search.
+    pub memoised: bool,
+    /// Precondition conflicts the search observed (empty when the recorder is off).
+    pub events: Vec<ConflictEvent>,
+}
+
+/// Runs A* + hFF restricted to `subspace` (global action indices, ascending); with
+/// `observe_conflicts`, also reports the precondition conflicts it met.
+pub fn local_search(
+    task: &GroundTask,
+    subspace: &[u32],
+    bound: &SharedBound,
+    expansions: u64,
+    cancel: &Arc<AtomicBool>,
+    observe_conflicts: bool,
+) -> LocalResult {
+    let view = SearchTask::restricted(task, subspace);
+    let mut h = FfHeuristic::new(&view);
+    let options = SearchOptions {
+        limits: crate::search::Limits {
+            expansions: Some(expansions),
+            ..Default::default()
+        },
+        bound: Some(bound.clone()),
+        cancel: Some(cancel.clone()),
+        preferred_operators: false,
+        record_expanded_ops: observe_conflicts,
+    };
+    let r = astar(&view, &mut h, &options);
+    let events = if observe_conflicts {
+        search_conflicts(task, subspace, &r.expanded_ops)
+    } else {
+        Vec::new()
+    };
+    let plan = match &r.outcome {
+        Outcome::Solved { plan, cost } => Some((plan.clone(), *cost)),
+        _ => None,
+    };
+    let fitness = Fitness {
+        unsolved: plan.is_none(),
+        score: plan
+            .as_ref()
+            .map_or(r.stats.min_h.unwrap_or(u32::MAX), |p| p.1),
+        subspace: subspace.len() as u32,
+    };
+    LocalResult {
+        plan,
+        fitness,
+        subspace_size: subspace.len(),
+        stats: r.stats,
+        memoised: false,
+        events,
+    }
+}
+
+/// Precondition conflicts observed by a local search (the paper's "precondition test").
+///
+/// The local A* extends a partial plan by the actions of its subspace. When it expands a
+/// state reached by action a_k, every subspace action b with a precondition that a_k deleted
+/// is found inapplicable because of a_k: the pair (b, a_k) conflicts. Each pair is reported
+/// once per local search. `expanded_ops` are the actions that generated expanded states.
+///
+/// ```
+/// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// use plahx_core::plahx::{search_conflicts, ConflictEvent};
+/// # let d = SourceFile::new("d", "(define (domain d) (:predicates (free) (has ?x)) (:action take :parameters (?x) :precondition (free) :effect (and (has ?x) (not (free)))))");
+/// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b) (:init (free)) (:goal (and (has a) (has b))))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let (ta, tb) = (g.action_by_name("(take a)").unwrap(), g.action_by_name("(take b)").unwrap());
+/// let events = search_conflicts(&g, &[ta, tb], &[ta]);
+/// assert_eq!(events, vec![ConflictEvent::new(ta, tb).unwrap()]); // (take a) deleted (free)
+/// ```
+pub fn search_conflicts(
+    task: &GroundTask,
+    subspace: &[u32],
+    expanded_ops: &[u32],
+) -> Vec<ConflictEvent> {
+    // fact → subspace actions needing it.
+    let mut needs: rustc_hash::FxHashMap<u32, Vec<u32>> = rustc_hash::FxHashMap::default();
+    for &b in subspace {
+        for &p in &task.actions[b as usize].pre {
+            needs.entry(p).or_default().push(b);
+        }
+    }
+    let mut out = Vec::new();
+    for &k in expanded_ops {
+        for f in &task.actions[k as usize].del {
+            if let Some(bs) = needs.get(f) {
+                out.extend(bs.iter().filter_map(|&b| ConflictEvent::new(b, k)));
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}

@@ -1,0 +1,456 @@
+//! Tests of the population search: the invariants the paper states and the ones this
+//! implementation promises (bounds, determinism, validity, completeness with fallback).
+
+use super::*;
+use crate::ground::{ground, GroundTask};
+use crate::heuristic::HeuristicKind;
+use crate::pddl::{parse_task, SourceFile};
+use crate::planner::{solve, Algorithm};
+use crate::search::SearchOptions;
+use crate::validate::validate_names;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+const BLOCKS: &str = "(define (domain bw) (:requirements :strips)
+  (:predicates (on ?x ?y) (ontable ?x) (clear ?x) (handempty) (holding ?x))
+  (:action pick-up :parameters (?x) :precondition (and (clear ?x) (ontable ?x) (handempty))
+    :effect (and (not (ontable ?x)) (not (clear ?x)) (not (handempty)) (holding ?x)))
+  (:action put-down :parameters (?x) :precondition (holding ?x)
+    :effect (and (not (holding ?x)) (clear ?x) (handempty) (ontable ?x)))
+  (:action stack :parameters (?x ?y) :precondition (and (holding ?x) (clear ?y))
+    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y)))
+  (:action unstack :parameters (?x ?y) :precondition (and (on ?x ?y) (clear ?x) (handempty))
+    :effect (and (holding ?x) (clear ?y) (not (clear ?x)) (not (handempty)) (not (on ?x ?y)))))";
+
+fn blocks_problem(n: usize) -> String {
+    // A tower 1..n (1 on the table) to be reversed.
+    let objs: Vec<String> = (1..=n).map(|i| format!("b{i}")).collect();
+    let mut init = vec![
+        "(handempty)".to_string(),
+        "(ontable b1)".into(),
+        format!("(clear b{n})"),
+    ];
+    for i in 2..=n {
+        init.push(format!("(on b{i} b{})", i - 1));
+    }
+    let goal: Vec<String> = (1..n).map(|i| format!("(on b{i} b{})", i + 1)).collect();
+    format!(
+        "(define (problem tower) (:domain bw) (:objects {}) (:init {}) (:goal (and {})))",
+        objs.join(" "),
+        init.join(" "),
+        goal.join(" ")
+    )
+}
+
+fn task(domain: &str, problem: &str) -> (crate::pddl::LiftedTask, GroundTask) {
+    let (lifted, _) = parse_task(
+        &SourceFile::new("d.pddl", domain),
+        &SourceFile::new("p.pddl", problem),
+    )
+    .unwrap();
+    let g = ground(&lifted);
+    (lifted, g)
+}
+
+fn names(g: &GroundTask, plan: &[u32]) -> Vec<String> {
+    plan.iter()
+        .map(|&a| g.actions[a as usize].name.clone())
+        .collect()
+}
+
+#[test]
+fn critical_actions_are_in_every_subspace() {
+    let (_, g) = task(BLOCKS, &blocks_problem(4));
+    let space = ActionSpace::new(&g, g.actions.len() / 2);
+    assert!(!space.critical.is_empty());
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let weights = ConflictRecorder::new(g.actions.len(), 200.0, 0.1);
+    let mut scratch = Vec::new();
+    let mut genome = space.random_genome(&mut rng);
+    for _ in 0..200 {
+        let partner = space.random_genome(&mut rng);
+        genome = space.offspring(&genome, &partner, &weights, 0.5, &mut rng, &mut scratch);
+        assert!(
+            genome.iter().all(|&a| !space.is_critical(a)),
+            "genomes never hold critical actions"
+        );
+        let sub = space.subspace(&genome);
+        assert!(space.critical.iter().all(|c| sub.binary_search(c).is_ok()));
+        assert!(genome.iter().all(|a| sub.binary_search(a).is_ok()));
+    }
+    // Critical means: adds a goal fact or is applicable initially.
+    for &c in &space.critical {
+        let a = &g.actions[c as usize];
+        let adds_goal = a.add.iter().any(|f| g.goal.contains(f));
+        let applicable = a.pre.iter().all(|f| g.init.contains(f));
+        assert!(adds_goal || applicable, "{} is not critical", a.name);
+    }
+}
+
+#[test]
+fn genome_lengths_stay_within_bounds_after_sampling_and_mutation() {
+    let (_, g) = task(BLOCKS, &blocks_problem(5));
+    for l_max in [3, 5, 7, g.actions.len() / 2] {
+        let space = ActionSpace::new(&g, l_max);
+        let mut rng = ChaCha8Rng::seed_from_u64(l_max as u64);
+        let mut weights = ConflictRecorder::new(g.actions.len(), 200.0, 0.1);
+        // Make some pairs incompatible so that sampling is not uniform.
+        for a in 0..10u32 {
+            weights.penalize(ConflictEvent::new(a, a + 1).unwrap(), 0.5);
+        }
+        let mut pop: Vec<Vec<u32>> = (0..8).map(|_| space.random_genome(&mut rng)).collect();
+        let mut scratch = Vec::new();
+        for _ in 0..100 {
+            for i in 0..pop.len() {
+                let j = (i + 1) % pop.len();
+                let child =
+                    space.offspring(&pop[i], &pop[j], &weights, 1.0, &mut rng, &mut scratch);
+                assert!(
+                    child.len() >= space.min_len && child.len() <= space.max_len,
+                    "l = {} outside [{}, {}]",
+                    child.len(),
+                    space.min_len,
+                    space.max_len
+                );
+                let mut d = child.clone();
+                d.sort_unstable();
+                d.dedup();
+                assert_eq!(d.len(), child.len(), "genomes hold distinct actions");
+                pop[i] = child;
+            }
+        }
+        assert_eq!(space.min_len, 3);
+        assert_eq!(space.max_len, l_max.min(space.pool.len()));
+    }
+}
+
+#[test]
+fn sampling_prefers_compatible_actions() {
+    // C = {0..9}; action 0 conflicts with everyone: ω(0) is far below the rest.
+    let mut w = ConflictRecorder::new(10, 200.0, 0.1);
+    for b in 1..10 {
+        for _ in 0..9 {
+            w.penalize(ConflictEvent::new(0, b).unwrap(), 0.1);
+        }
+    }
+    let items: Vec<u32> = (0..10).collect();
+    let omega: Vec<f64> = items.iter().map(|&a| w.omega(a, |_| true, 10)).collect();
+    assert!((omega[0] - 9.0 * 0.1).abs() < 1e-9, "ω(0) = {}", omega[0]);
+    assert!((omega[1] - (8.0 + 0.1)).abs() < 1e-9, "ω(1) = {}", omega[1]);
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let picked_zero = (0..2000)
+        .filter(|_| weighted_sample(&items, &omega, 1, &mut rng)[0] == 0)
+        .count();
+    // p(0) = 0.9 / (0.9 + 9 · 8.1) ≈ 1.2 %; uniform would be 10 %.
+    assert!(
+        picked_zero < 60,
+        "action 0 drawn {picked_zero} times in 2000"
+    );
+}
+
+#[test]
+fn penalty_formula_on_known_inputs() {
+    let mut r = ConflictRecorder::new(3, 200.0, 0.1);
+    let e = ConflictEvent::new(0, 2).unwrap();
+    let rho = 0.1 * (-0.025f64 * 4.0).exp(); // ρ at generation 4
+    r.penalize(e, rho);
+    assert!((r.weight(0, 2) - (1.0 - rho)).abs() < 1e-12);
+    r.penalize(e, rho);
+    assert!((r.weight(2, 0) - (1.0 - rho - rho * 200.0 / 199.0)).abs() < 1e-12);
+    assert_eq!(r.count(0, 2), 2);
+    assert_eq!(r.weight(0, 1), 1.0, "untouched pairs keep w = 1");
+    // Past ε = τ the formula would reward conflicts; the weight is pinned at ℓ_b instead.
+    let mut tiny = ConflictRecorder::new(2, 2.0, 0.25);
+    let e = ConflictEvent::new(0, 1).unwrap();
+    for _ in 0..5 {
+        tiny.penalize(e, 0.01);
+    }
+    assert_eq!(tiny.weight(0, 1), 0.25);
+    let c = PlahxConfig::default();
+    assert!((c.rho(4) - rho).abs() < 1e-15);
+    assert!((c.mutation_probability(50) - (0.05 + 50.0 / 1000.0)).abs() < 1e-12);
+}
+
+#[test]
+fn tiny_instance_optimal_plan_survives_bound_pruning() {
+    for n in 2..=4 {
+        let (lifted, g) = task(BLOCKS, &blocks_problem(n));
+        let optimal = solve(
+            &lifted,
+            Algorithm::Astar,
+            HeuristicKind::Max,
+            &SearchOptions::default(),
+        );
+        for sharing in [BoundSharing::Generation, BoundSharing::Immediate] {
+            let config = PlahxConfig {
+                bound_sharing: sharing,
+                ..PlahxConfig::default()
+            };
+            let r = run(&g, &config, &RunLimits::default()).unwrap();
+            assert_eq!(
+                r.cost,
+                Some(optimal.length as u32),
+                "tower of {n}, {sharing:?}: {:?}",
+                r.source
+            );
+            // f_global only ever decreases, and ends at the returned plan's cost.
+            assert!(r.f_global.windows(2).all(|w| w[1].value < w[0].value));
+            assert_eq!(r.f_global.last().map(|p| p.value), r.cost);
+        }
+    }
+}
+
+#[test]
+fn every_returned_plan_passes_the_lifted_validator() {
+    let logistics = "(define (domain post) (:requirements :strips :typing)
+      (:types place parcel van)
+      (:predicates (at ?v - van ?p - place) (road ?a ?b - place) (in ?x - parcel ?v - van) (lies ?x - parcel ?p - place))
+      (:action drive :parameters (?v - van ?a ?b - place) :precondition (and (at ?v ?a) (road ?a ?b))
+         :effect (and (at ?v ?b) (not (at ?v ?a))))
+      (:action load :parameters (?x - parcel ?v - van ?p - place) :precondition (and (at ?v ?p) (lies ?x ?p))
+         :effect (and (in ?x ?v) (not (lies ?x ?p))))
+      (:action unload :parameters (?x - parcel ?v - van ?p - place) :precondition (and (at ?v ?p) (in ?x ?v))
+         :effect (and (lies ?x ?p) (not (in ?x ?v)))))";
+    let post = "(define (problem p) (:domain post) (:objects a b c d - place x y - parcel v - van)
+      (:init (at v a) (road a b) (road b a) (road b c) (road c b) (road c d) (road d c) (lies x a) (lies y c))
+      (:goal (and (lies x d) (lies y a))))";
+    let cases = [
+        (BLOCKS.to_string(), blocks_problem(3)),
+        (BLOCKS.to_string(), blocks_problem(5)),
+        (logistics.to_string(), post.to_string()),
+    ];
+    for (d, p) in &cases {
+        let (lifted, g) = task(d, p);
+        for seed in 0..4 {
+            for fallback in [true, false] {
+                let config = PlahxConfig {
+                    seed,
+                    fallback,
+                    islands: 1 + seed as usize % 2,
+                    ..PlahxConfig::default()
+                };
+                let r = run(&g, &config, &RunLimits::default()).unwrap();
+                for a in &r.archive {
+                    let v = validate_names(&lifted, &names(&g, &a.plan)).unwrap();
+                    assert!(v.is_valid(), "archived plan invalid: {v}");
+                    assert_eq!(a.cost as usize, a.plan.len());
+                }
+                if fallback {
+                    assert!(
+                        r.plan.is_some(),
+                        "with the fallback every solvable task is solved"
+                    );
+                }
+                if let Some(plan) = &r.plan {
+                    assert_eq!(Some(plan.len() as u32), r.cost);
+                    assert_eq!(r.fallback_used, r.source == Some(PlanSource::Fallback));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_run() {
+    let (_, g) = task(BLOCKS, &blocks_problem(5));
+    let strip = |mut r: PlahxReport| {
+        r.cpu_seconds = 0.0;
+        r.seconds = 0.0;
+        r.f_global.iter_mut().for_each(|p| p.seconds = 0.0);
+        r.archive.iter_mut().for_each(|a| a.seconds = 0.0);
+        serde_json::to_string(&r).unwrap()
+    };
+    for islands in [1, 2] {
+        let config = PlahxConfig {
+            seed: 42,
+            islands,
+            generations: 30,
+            stop_after: 3,
+            ..PlahxConfig::default()
+        };
+        let a = strip(run(&g, &config, &RunLimits::default()).unwrap());
+        let b = strip(run(&g, &config, &RunLimits::default()).unwrap());
+        assert_eq!(a, b, "two runs with one seed differ");
+        // With per-generation bounds the thread count does not change the run.
+        let threaded = PlahxConfig {
+            threads: 2,
+            ..config.clone()
+        };
+        assert_eq!(a, strip(run(&g, &threaded, &RunLimits::default()).unwrap()));
+        let other = PlahxConfig { seed: 43, ..config };
+        let _ = run(&g, &other, &RunLimits::default()).unwrap();
+    }
+}
+
+#[test]
+fn the_pure_method_can_fail_and_the_fallback_completes_it() {
+    // A corridor where the only plan needs every action: random subspaces almost never hold
+    // it, so with one generation the population finds nothing.
+    let d = "(define (domain line) (:predicates (at ?x) (next ?x ?y))
+      (:action step :parameters (?x ?y) :precondition (and (at ?x) (next ?x ?y)) :effect (and (at ?y) (not (at ?x)))))";
+    let cells: Vec<String> = (0..14).map(|i| format!("c{i}")).collect();
+    let mut init = vec!["(at c0)".to_string()];
+    for i in 0..13 {
+        init.push(format!("(next c{i} c{})", i + 1));
+        init.push(format!("(next c{} c{i})", i + 1));
+    }
+    let p = format!(
+        "(define (problem p) (:domain line) (:objects {}) (:init {}) (:goal (at c13)))",
+        cells.join(" "),
+        init.join(" ")
+    );
+    let (_, g) = task(d, &p);
+    let pure = PlahxConfig {
+        generations: 1,
+        fallback: false,
+        ..PlahxConfig::default()
+    };
+    let r = run(&g, &pure, &RunLimits::default()).unwrap();
+    assert!(r.plan.is_none() && !r.fallback_used);
+    let with = PlahxConfig {
+        generations: 1,
+        ..PlahxConfig::default()
+    };
+    let r = run(&g, &with, &RunLimits::default()).unwrap();
+    assert_eq!(r.source, Some(PlanSource::Fallback));
+    assert_eq!(r.cost, Some(13));
+}
+
+#[test]
+fn conflicts_switch_changes_the_weights() {
+    let (_, g) = task(BLOCKS, &blocks_problem(4));
+    let on = run(
+        &g,
+        &PlahxConfig {
+            generations: 5,
+            stop_after: 100,
+            ..PlahxConfig::default()
+        },
+        &RunLimits::default(),
+    )
+    .unwrap();
+    let off = run(
+        &g,
+        &PlahxConfig {
+            generations: 5,
+            stop_after: 100,
+            conflicts: ConflictMode::Off,
+            ..PlahxConfig::default()
+        },
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert!(
+        on.conflicted_pairs > 0,
+        "blocks genomes conflict (pick-up deletes handempty)"
+    );
+    assert_eq!(off.conflicted_pairs, 0);
+}
+
+#[test]
+fn islands_exchange_migrants_and_conflicts() {
+    let (_, g) = task(BLOCKS, &blocks_problem(4));
+    let config = PlahxConfig {
+        islands: 2,
+        population: 4,
+        migrate_every: 1,
+        ..PlahxConfig::default()
+    };
+    let space = ActionSpace::new(&g, g.actions.len() / 2);
+    let hub = InProcessHub::new(2);
+    let mut a = Island::new(0, 2, &space, &config);
+    let mut b = Island::new(1, 2, &space, &config);
+    assert_ne!(
+        a.members[0].genome, b.members[0].genome,
+        "islands draw from different streams"
+    );
+    let results: Vec<LocalResult> = a
+        .members
+        .iter()
+        .map(|m| {
+            local_search(
+                &g,
+                &space.subspace(&m.genome),
+                &crate::search::SharedBound::unbounded(),
+                1000,
+                &Default::default(),
+                true,
+            )
+        })
+        .collect();
+    a.finish_generation(1, &results, &g, &space, &config, &hub);
+    let inbox = hub.collect(1);
+    assert!(inbox
+        .iter()
+        .any(|s| matches!(s, Signal::Migrants { from: 0, .. })));
+    let deltas = inbox
+        .iter()
+        .any(|s| matches!(s, Signal::ConflictDeltas { from: 0, .. }));
+    let before = b.recorder.conflicted_pairs();
+    let best = a.members.iter().map(|m| m.fitness).min().unwrap();
+    b.absorb(inbox, 2, &config);
+    assert!(
+        b.members.iter().any(|m| m.fitness == best),
+        "a migrant replaced the worst member"
+    );
+    if deltas {
+        assert!(b.recorder.conflicted_pairs() > before);
+    }
+    assert!(hub.collect(0).is_empty(), "nothing goes back to the sender");
+}
+
+#[test]
+fn config_file_round_trip_and_errors() {
+    let c = PlahxConfig {
+        population: 6,
+        max_subspace: SubspaceLimit::Fixed(11),
+        islands: 3,
+        conflicts: ConflictMode::Off,
+        ..PlahxConfig::default()
+    };
+    let text = toml::to_string(&c).unwrap();
+    assert_eq!(PlahxConfig::from_toml(&text).unwrap(), c);
+    assert_eq!(
+        PlahxConfig::from_toml("max_subspace = \"half\"")
+            .unwrap()
+            .max_subspace,
+        SubspaceLimit::default()
+    );
+    let err = PlahxConfig::from_toml("islands = 30").unwrap_err();
+    assert!(err.contains("islands"), "{err}");
+    let err = PlahxConfig::from_toml("tau = -1.0").unwrap_err();
+    assert!(err.contains("tau"), "{err}");
+    let err = PlahxConfig::from_toml("population = \"many\"").unwrap_err();
+    assert!(err.contains("population"), "{err}");
+}
+
+#[test]
+fn search_conflicts_blame_the_deleting_action() {
+    let (_, g) = task(BLOCKS, &blocks_problem(3));
+    let find = |n: &str| {
+        g.action_by_name(n)
+            .unwrap_or_else(|| panic!("{n} not grounded"))
+    };
+    let (unstack32, putdown3, unstack21) = (
+        find("(unstack b3 b2)"),
+        find("(put-down b3)"),
+        find("(unstack b2 b1)"),
+    );
+    let subspace = {
+        let mut s = vec![unstack32, putdown3, unstack21];
+        s.sort_unstable();
+        s
+    };
+    // unstack b3 b2 deletes handempty, which unstack b2 b1 needs; put-down deletes only
+    // (holding b3), which nobody else in the subspace needs... except itself.
+    let events = search_conflicts(&g, &subspace, &[unstack32, putdown3]);
+    assert!(
+        events.contains(&ConflictEvent::new(unstack21, unstack32).unwrap()),
+        "{events:?}"
+    );
+    assert!(!events
+        .iter()
+        .any(|e| e.first == putdown3.min(unstack21) && e.second == putdown3.max(unstack21)));
+    // Only expanded actions are blamed.
+    assert!(search_conflicts(&g, &subspace, &[]).is_empty());
+}
