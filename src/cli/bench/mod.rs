@@ -3,6 +3,8 @@
 mod compare;
 mod generate;
 mod import;
+mod svg;
+mod sweep;
 
 use super::Exit;
 use clap::{Args, Subcommand};
@@ -22,6 +24,8 @@ enum BenchCommand {
     ImportSaycanpay(import::ImportArgs),
     /// Our A* + hFF against Fast Downward's astar(ff()) side by side (needs ../shared/tools).
     Compare(compare::CompareArgs),
+    /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
+    Sweep(sweep::SweepArgs),
 }
 
 pub fn run(a: BenchArgs) -> Exit {
@@ -29,5 +33,6 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::Generate(a) => generate::run(a),
         BenchCommand::ImportSaycanpay(a) => import::run(a),
         BenchCommand::Compare(a) => compare::run(a),
+        BenchCommand::Sweep(a) => sweep::run(a),
     }
 }
