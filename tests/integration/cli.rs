@@ -52,8 +52,18 @@ fn validate(domain: &Path, problem: &Path, plan: &Path) -> (i32, Value) {
 
 #[test]
 fn plan_json_has_the_documented_keys_and_types() {
+    for planner in ["default", "astar", "gbfs"] {
+        plan_json_keys(planner);
+    }
+}
+
+fn plan_json_keys(planner: &str) {
     let (d, p) = common::example_blocksworld();
-    let out = run(&["plan", "-d", s(&d), "-p", s(&p), "--json"]);
+    let mut args = vec!["plan", "-d", s(&d), "-p", s(&p), "--json"];
+    if planner != "default" {
+        args.extend(["--planner", planner]);
+    }
+    let out = run(&args);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
@@ -89,9 +99,11 @@ fn plan_json_has_the_documented_keys_and_types() {
     assert!(v["search_seconds"].as_f64() <= v["total_seconds"].as_f64());
     assert!(v["ground_actions"].as_u64().unwrap() > 0);
     assert!(v["ground_facts"].as_u64().unwrap() > 0);
-    // A* expands at least the states along the plan before the goal.
-    assert!(v["expanded"].as_u64().unwrap() >= plan.len() as u64);
-    assert!(v["generated"].as_u64().unwrap() >= v["expanded"].as_u64().unwrap());
+    if planner == "astar" {
+        // A* expands at least the states along the plan before the goal.
+        assert!(v["expanded"].as_u64().unwrap() >= plan.len() as u64);
+        assert!(v["generated"].as_u64().unwrap() >= v["expanded"].as_u64().unwrap());
+    }
 }
 
 #[test]
@@ -137,14 +149,19 @@ fn every_planner_and_heuristic_prints_a_plan_that_validates() {
             s(d),
             "-p",
             s(p),
+            "--planner",
+            "astar",
             "--heuristic",
             "max",
             "--json",
         ]);
         assert_eq!(code(&opt), 0, "{}", stderr(&opt));
         let optimal = json(&opt)["length"].as_u64().unwrap() as usize;
-        for planner in ["astar", "gbfs"] {
+        for planner in ["plahx", "astar", "gbfs"] {
             for h in ["ff", "add", "goalcount"] {
+                if planner == "plahx" && h != "ff" {
+                    continue; // plahx always uses hFF
+                }
                 let out = run(&[
                     "plan",
                     "-d",
@@ -255,6 +272,7 @@ fn unsolvable_tasks_exit_10() {
 
 #[test]
 fn resource_limits_have_their_own_exit_codes() {
+    // Limits are checked on A*, whose expansions and memory grow predictably.
     let dir = tempfile::tempdir().unwrap();
     let (d, p) = common::example_blocksworld();
     // The example needs more than one expansion (its plan has more than one step).
@@ -287,6 +305,8 @@ fn resource_limits_have_their_own_exit_codes() {
         s(&gd),
         "-p",
         s(&gp),
+        "--planner",
+        "astar",
         "--time-limit",
         "0.2",
         "--json",
@@ -303,6 +323,8 @@ fn resource_limits_have_their_own_exit_codes() {
         s(&gd),
         "-p",
         s(&gp),
+        "--planner",
+        "astar",
         "--memory-limit",
         "1",
         "--json",
@@ -311,7 +333,17 @@ fn resource_limits_have_their_own_exit_codes() {
     let v = json(&out);
     assert_eq!(v["limit"].as_str(), Some("memory"));
     // Without --json the reason is on stderr.
-    let out = run(&["plan", "-d", s(&d), "-p", s(&p), "--node-limit", "1"]);
+    let out = run(&[
+        "plan",
+        "-d",
+        s(&d),
+        "-p",
+        s(&p),
+        "--planner",
+        "astar",
+        "--node-limit",
+        "1",
+    ]);
     assert_eq!(code(&out), 21);
     assert!(stderr(&out).contains("limit"), "{}", stderr(&out));
 }

@@ -157,7 +157,7 @@ fn unwords(w: &[String]) -> String {
     format!("({})", w.join(" "))
 }
 
-/// Runs `plahx plan` (A* + hFF) and returns the printed plan.
+/// Runs `plahx plan` (A* + hFF, deterministic) and returns the printed plan.
 fn find_plan(inst: &Instance) -> Vec<String> {
     let out = run(&[
         "plan",
@@ -165,6 +165,8 @@ fn find_plan(inst: &Instance) -> Vec<String> {
         s(&inst.domain),
         "-p",
         s(&inst.problem),
+        "--planner",
+        "astar",
         "--json",
         "--time-limit",
         "120",
@@ -640,7 +642,7 @@ fn plahx_validate_agrees_with_the_reference_validator() {
     );
 }
 
-/// Every plan `plahx plan` prints (A* and GBFS, hFF) passes `plahx validate`, on the small
+/// Every plan `plahx plan` prints (PLAHX, A* and GBFS) passes `plahx validate`, on the small
 /// instances of every benchmark set. Needs only `../shared/benchmarks`, not the tools.
 #[test]
 fn every_printed_plan_passes_plahx_validate() {
@@ -665,16 +667,17 @@ fn every_printed_plan_passes_plahx_validate() {
         v.sort();
         v.into_iter().take(n).map(|(_, p)| p).collect()
     };
-    for dir in [
-        "blocks",
-        "gripper",
-        "logistics00",
-        "logistics98",
-        "depot",
-        "miconic",
+    // logistics98's third smallest (prob33) takes A* minutes in a debug build: two only.
+    for (dir, n) in [
+        ("blocks", 3),
+        ("gripper", 3),
+        ("logistics00", 3),
+        ("logistics98", 2),
+        ("depot", 3),
+        ("miconic", 3),
     ] {
         let d = b.join("ipc/downward-benchmarks").join(dir);
-        for p in smallest(&d, 3) {
+        for p in smallest(&d, n) {
             insts.push((d.join("domain.pddl"), p));
         }
     }
@@ -712,10 +715,10 @@ fn every_printed_plan_passes_plahx_validate() {
             let (insts, next, outcome, dir) = (&insts, &next, &outcome, dir.path());
             scope.spawn(move || loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some((d, p)) = insts.get(i / 2) else {
+                let Some((d, p)) = insts.get(i / 3) else {
                     break;
                 };
-                let planner = if i % 2 == 0 { "astar" } else { "gbfs" };
+                let planner = ["plahx", "astar", "gbfs"][i % 3];
                 let out = run(&[
                     "plan",
                     "-d",
@@ -744,7 +747,10 @@ fn every_printed_plan_passes_plahx_validate() {
                     }
                     // Proved unsolvable (PDDLGym doors problem01/02, which Fast Downward
                     // also proves unsolvable) or out of time: nothing printed to check.
-                    10 | 23 => outcome.lock().unwrap().1 += 1,
+                    c @ (10 | 23) => {
+                        eprintln!("  no plan (exit {c}): {label}");
+                        outcome.lock().unwrap().1 += 1
+                    }
                     c => outcome
                         .lock()
                         .unwrap()
@@ -756,7 +762,7 @@ fn every_printed_plan_passes_plahx_validate() {
     });
     let (solved, unsolved, failures) = outcome.into_inner().unwrap();
     eprintln!(
-        "{} instances x 2 planners: {solved} plans printed and validated, {unsolved} without a plan",
+        "{} instances x 3 planners: {solved} plans printed and validated, {unsolved} without a plan",
         insts.len()
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
