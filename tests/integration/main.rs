@@ -6,3 +6,4 @@ mod common;
 mod corpus;
 mod crosscheck;
 mod domains;
+mod plahx;
