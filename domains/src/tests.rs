@@ -307,3 +307,32 @@ fn task_spans_split_the_two_tags() {
     assert!(task_spans("no tags").is_none());
     let _ = Span::default();
 }
+
+#[test]
+fn import_survives_case_spacing_line_endings_and_new_colours() {
+    for (text, domain) in [
+        (BABYAI, Domain::Grippers),
+        (BOWLS, Domain::Rearrangement),
+        (HANOI, Domain::Hanoi),
+    ] {
+        let shouted: String = text
+            .lines()
+            .map(|l| format!("{} \r\n", l.to_uppercase().replace(' ', "  ")))
+            .collect();
+        let recoloured = text
+            .replace("red", "crimson")
+            .replace("blue", "light blue")
+            .replace("gray", "silver-grey")
+            .replace("grey", "silver-grey");
+        for variant in [shouted, recoloured] {
+            let eps = import_file(&SourceFile::new("v.txt", variant.clone()), domain);
+            let s = ImportSummary::of(&eps);
+            assert_eq!(
+                (s.valid, s.errors),
+                (s.episodes, 0),
+                "{domain}: {s}\n{:?}",
+                eps.iter().find_map(|e| e.error.clone())
+            );
+        }
+    }
+}
