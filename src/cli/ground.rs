@@ -36,16 +36,20 @@ pub fn run(a: GroundArgs) -> Exit {
         v["unsolvable"] = serde_json::json!(g.unsolvable);
         println!("{v}");
     } else {
+        let st = &g.stats;
         println!(
-            "{}/{}: |A| = {} ground actions, |F| = {} facts ({} static atoms; {} duplicate and {} no-op actions removed) in {:.3}s",
-            g.domain,
-            g.problem,
-            g.stats.actions,
-            g.stats.facts,
-            g.stats.static_atoms,
-            g.stats.duplicate_actions_removed,
-            g.stats.noop_actions_removed,
-            g.stats.seconds
+            "{}/{}: |A| = {} ground actions, |F| = {} facts in {:.3}s",
+            g.domain, g.problem, st.actions, st.facts, st.seconds
+        );
+        println!(
+            "  relaxed-reachable: {} actions, {} fluent facts, {} static atoms; removed: {} irrelevant actions, {} irrelevant facts, {} duplicate and {} no-op actions",
+            st.reachable_actions,
+            st.reachable_facts,
+            st.static_atoms,
+            st.irrelevant_actions_removed,
+            st.irrelevant_facts_removed,
+            st.duplicate_actions_removed,
+            st.noop_actions_removed
         );
         if let Some(why) = &g.unsolvable {
             println!("unsolvable: {why}");
