@@ -590,3 +590,20 @@ fn logs_go_to_stderr_and_follow_rust_log() {
     // The logs never reach stdout: it still holds exactly the JSON report.
     assert_eq!(json(&verbose)["status"], "solved");
 }
+
+#[test]
+fn bench_compare_explains_missing_tools() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(&["bench", "compare", "--shared", s(dir.path())]);
+    assert_eq!(code(&out), 2);
+    let err = stderr(&out);
+    assert!(
+        err.contains("tools/run-baselines") && err.contains(s(dir.path())),
+        "{err}"
+    );
+    let out = run(&["bench", "compare", "--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    for flag in ["--shared", "--instances", "--repeat", "--timeout", "--json"] {
+        assert!(help.contains(flag), "bench compare --help lacks {flag}");
+    }
+}

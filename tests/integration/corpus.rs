@@ -8,9 +8,6 @@
 //! grounded, also under `catch_unwind`. The files are read from `../shared` at test time only
 //! (the IPC files carry no licence and are never copied into the repository).
 
-// `Diagnostic` is large; the closures below return what `parse_task` returns.
-#![allow(clippy::result_large_err)]
-
 use crate::common;
 use plahx_core::ground::ground;
 use plahx_core::pddl::{parse_domain, parse_task, Diagnostic, LiftedTask, SourceFile};

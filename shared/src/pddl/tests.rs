@@ -6,10 +6,6 @@
 //! that line and column is the token the error is about, so a literal cannot drift from the
 //! source it describes.
 
-// `Diagnostic` is large (clippy::result_large_err); these helpers return what the front
-// end's own functions return.
-#![allow(clippy::result_large_err)]
-
 use super::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,12 +1,491 @@
-//! Placeholder: being written (see the issue tracker).
+//! `plahx bench compare`: our A* + hFF against Fast Downward's `astar(ff())`, side by side on
+//! the same instances.
+//!
+//! Our side runs in this process: the task is parsed and grounded once (not timed), then each
+//! repetition builds the hFF evaluator and runs A* on the full ground task, timed with the CPU
+//! clock of this thread (the search is single-threaded). Building the heuristic is counted,
+//! which Fast Downward's "Search time" does not count; the comparison errs against us. Fast
+//! Downward runs through `../shared/tools/run-baselines … --planners fd-astar-ff`, whose
+//! `search_time_s` is FD's own "Search time" line (translation and preprocessing excluded);
+//! its `cpu_s` (the whole planner process tree) is shown too. Each side runs `--repeat` times,
+//! interleaved, and the medians are reported: FD's search on these instances takes
+//! milliseconds, where one noisy run can double a ratio.
+//!
+//! The target (issue 2): on every instance our search at least 1.5× faster than FD's, with a
+//! plan no longer than FD's.
 
 use crate::cli::Exit;
 use clap::Args;
+use plahx_core::ground::{ground, GroundTask};
+use plahx_core::heuristic::HeuristicKind;
+use plahx_core::pddl::{load_task, LiftedTask};
+use plahx_core::search::{self, Limits, Outcome, SearchOptions, SearchTask};
+use plahx_core::validate::validate_names;
+use serde::Serialize;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+/// The issue's instances, as `FOLDER/PROBLEM` under `benchmarks/ipc/downward-benchmarks`.
+const DEFAULT_INSTANCES: &[&str] = &[
+    "blocks/probBLOCKS-8-0",
+    "blocks/probBLOCKS-9-0",
+    "blocks/probBLOCKS-10-0",
+    "gripper/prob02",
+    "gripper/prob03",
+    "logistics00/probLOGISTICS-6-0",
+    "logistics00/probLOGISTICS-7-0",
+];
+
+/// Speed-up of our search over Fast Downward's that the issue asks for.
+const TARGET_RATIO: f64 = 1.5;
 
 #[derive(Args, Debug)]
-pub struct CompareArgs {}
+pub struct CompareArgs {
+    /// The reference material (with `benchmarks/` and `tools/`). Default: `$PLAHX_SHARED`, else
+    /// `../shared` from the current directory, else `../shared` beside this binary's repository.
+    #[arg(long, value_name = "DIR")]
+    shared: Option<PathBuf>,
+    /// `default` (IPC blocks probBLOCKS-8-0, 9-0, 10-0; gripper prob02, prob03; logistics00
+    /// probLOGISTICS-6-0, 7-0), or a comma-separated list of `FOLDER/PROBLEM` (under
+    /// `benchmarks/ipc/downward-benchmarks`, with `FOLDER/domain.pddl`) or `DOMAIN:PROBLEM` paths.
+    #[arg(long, value_name = "SET", default_value = "default")]
+    instances: String,
+    /// Runs of each planner per instance; the medians are reported.
+    #[arg(long, value_name = "N", default_value_t = 3,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
+    /// Time limit of each run in seconds (our search time; Fast Downward's CPU time).
+    #[arg(long, value_name = "S", default_value_t = 300.0)]
+    timeout: f64,
+    /// One JSON object per instance on standard output instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Keep Fast Downward's work directories (plans, logs) here instead of a temporary one.
+    #[arg(long, value_name = "DIR")]
+    work_dir: Option<PathBuf>,
+}
 
-pub fn run(_: CompareArgs) -> Exit {
-    eprintln!("error: not available yet");
-    Exit::Failure
+/// One instance to compare.
+struct Instance {
+    name: String,
+    domain: PathBuf,
+    problem: PathBuf,
+}
+
+/// Our side of one instance.
+#[derive(Serialize, Debug, Default)]
+struct Ours {
+    status: String,
+    length: Option<usize>,
+    expanded: Option<u64>,
+    generated: Option<u64>,
+    /// Whether our lifted validator accepted the plan.
+    valid: Option<bool>,
+    /// Median CPU seconds of heuristic construction + A*.
+    search_cpu_s: Option<f64>,
+    search_cpu_s_runs: Vec<f64>,
+    ground_actions: usize,
+    ground_facts: usize,
+}
+
+/// Fast Downward's side of one instance.
+#[derive(Serialize, Debug, Default)]
+struct Fd {
+    status: String,
+    length: Option<u64>,
+    expanded: Option<u64>,
+    /// Whether `run-baselines`' validator accepted the plan.
+    valid: Option<bool>,
+    /// Median of FD's "Search time".
+    search_time_s: Option<f64>,
+    search_time_s_runs: Vec<f64>,
+    /// Median CPU seconds of the whole FD process tree (driver, translator, search).
+    cpu_s: Option<f64>,
+    error: Option<String>,
+}
+
+#[derive(Serialize, Debug)]
+struct Row {
+    instance: String,
+    domain: String,
+    problem: String,
+    ours: Ours,
+    fd: Fd,
+    /// FD search seconds / our search CPU seconds (medians).
+    ratio: Option<f64>,
+    /// Ratio ≥ 1.5 and our plan no longer than FD's.
+    target_met: bool,
+}
+
+fn thread_cpu_seconds() -> f64 {
+    // SAFETY: clock_gettime only writes the timespec we pass; the clock id is a constant.
+    unsafe {
+        let mut t: libc::timespec = std::mem::zeroed();
+        libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t);
+        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+    }
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    Some(if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        (s[n / 2 - 1] + s[n / 2]) / 2.0
+    })
+}
+
+/// The reference directory: `--shared`, `$PLAHX_SHARED`, `./../shared`, or `../shared` beside
+/// the repository this binary was built from.
+fn shared_dir(arg: &Option<PathBuf>) -> Result<PathBuf, String> {
+    let runner = |d: &Path| d.join("tools").join("run-baselines");
+    if let Some(d) = arg {
+        return if runner(d).is_file() {
+            Ok(d.clone())
+        } else {
+            Err(format!(
+                "{} has no tools/run-baselines (the Fast Downward runner)",
+                d.display()
+            ))
+        };
+    }
+    let mut candidates: Vec<PathBuf> = Vec::new();
+    if let Some(d) = std::env::var_os("PLAHX_SHARED") {
+        candidates.push(PathBuf::from(d));
+    }
+    candidates.push(PathBuf::from("..").join("shared"));
+    candidates.push(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join("shared"),
+    );
+    candidates
+        .iter()
+        .find(|d| runner(d).is_file())
+        .cloned()
+        .ok_or_else(|| {
+            format!(
+                "Fast Downward's runner tools/run-baselines was not found in any of {}; \
+                 pass --shared DIR (the reference material with benchmarks/ and tools/)",
+                candidates
+                    .iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+}
+
+fn instances(spec: &str, shared: &Path) -> Result<Vec<Instance>, String> {
+    let ipc = shared.join("benchmarks/ipc/downward-benchmarks");
+    let items: Vec<&str> = if spec == "default" {
+        DEFAULT_INSTANCES.to_vec()
+    } else {
+        spec.split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect()
+    };
+    let mut out = Vec::new();
+    for item in items {
+        let inst = match item.split_once(':') {
+            Some((d, p)) => Instance {
+                name: Path::new(p)
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| p.to_string()),
+                domain: PathBuf::from(d),
+                problem: PathBuf::from(p),
+            },
+            None => {
+                let Some((folder, problem)) = item.rsplit_once('/') else {
+                    return Err(format!(
+                        "instance `{item}`: expected FOLDER/PROBLEM or DOMAIN:PROBLEM"
+                    ));
+                };
+                let problem = problem.trim_end_matches(".pddl");
+                Instance {
+                    name: format!("{folder}/{problem}"),
+                    domain: ipc.join(folder).join("domain.pddl"),
+                    problem: ipc.join(folder).join(format!("{problem}.pddl")),
+                }
+            }
+        };
+        for f in [&inst.domain, &inst.problem] {
+            if !f.is_file() {
+                return Err(format!("instance `{item}`: no file {}", f.display()));
+            }
+        }
+        out.push(inst);
+    }
+    Ok(out)
+}
+
+/// Parses and grounds once (not timed); `Err` is the status to report.
+fn prepare(inst: &Instance) -> Result<(LiftedTask, GroundTask), String> {
+    let lifted = load_task(&inst.domain, &inst.problem)
+        .map_err(|d| format!("input error: {}", d.message))?
+        .0;
+    let task = ground(&lifted);
+    Ok((lifted, task))
+}
+
+/// One timed search: hFF construction and A* on the full ground task.
+fn search_once(lifted: &LiftedTask, task: &GroundTask, timeout: f64, ours: &mut Ours) {
+    ours.ground_actions = task.stats.actions;
+    ours.ground_facts = task.stats.facts;
+    if let Some(why) = &task.unsolvable {
+        ours.status = format!("unsolvable: {why}");
+        return;
+    }
+    let options = SearchOptions {
+        limits: Limits {
+            time: Some(Duration::from_secs_f64(timeout)),
+            ..Limits::default()
+        },
+        ..SearchOptions::default()
+    };
+    let view = SearchTask::new(task);
+    let start = thread_cpu_seconds();
+    let mut h = HeuristicKind::Ff.build(&view);
+    let result = search::astar(&view, h.as_mut(), &options);
+    let cpu = thread_cpu_seconds() - start;
+    ours.expanded = Some(result.stats.expanded);
+    ours.generated = Some(result.stats.generated);
+    ours.status = match &result.outcome {
+        Outcome::Solved { plan, .. } => {
+            ours.search_cpu_s_runs.push(cpu);
+            let names: Vec<String> = plan
+                .iter()
+                .map(|&a| task.actions[a as usize].name.clone())
+                .collect();
+            ours.length = Some(names.len());
+            ours.valid = Some(
+                validate_names(lifted, &names)
+                    .map(|v| v.is_valid())
+                    .unwrap_or(false),
+            );
+            "solved".into()
+        }
+        Outcome::Limit(k) => format!("limit ({k:?})").to_lowercase(),
+        Outcome::Exhausted => "unsolvable".into(),
+        other => format!("{other:?}").to_lowercase(),
+    };
+}
+
+/// One `run-baselines … --planners fd-astar-ff` call; its JSON line.
+fn run_fd_once(
+    runner: &Path,
+    inst: &Instance,
+    out_dir: &Path,
+    timeout: f64,
+) -> Result<Value, String> {
+    let out = Command::new(runner)
+        .arg(&inst.domain)
+        .arg(&inst.problem)
+        .arg(out_dir)
+        .args(["--planners", "fd-astar-ff", "--timeout"])
+        .arg(format!("{timeout}"))
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", runner.display()))?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .rev()
+        .find_map(|l| {
+            serde_json::from_str::<Value>(l)
+                .ok()
+                .filter(|v| v["planner"] == "fd-astar-ff")
+        })
+        .ok_or_else(|| {
+            format!(
+                "run-baselines printed no result (exit {:?}): {}",
+                out.status.code(),
+                String::from_utf8_lossy(&out.stderr)
+                    .lines()
+                    .last()
+                    .unwrap_or("")
+            )
+        })
+}
+
+fn fmt_opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_else(|| "-".into())
+}
+
+fn fmt_secs(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into())
+}
+
+pub fn run(a: CompareArgs) -> Exit {
+    let shared = match shared_dir(&a.shared) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+    };
+    let runner = shared.join("tools").join("run-baselines");
+    let insts = match instances(&a.instances, &shared) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+    };
+    if cfg!(debug_assertions) {
+        eprintln!("warning: this is a debug build; build with --release for meaningful timings");
+    }
+    let work = a.work_dir.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("plahx-compare-{}", std::process::id()))
+    });
+    let mut rows = Vec::new();
+    let mut failed = false;
+    for inst in &insts {
+        eprintln!(
+            "{}: {} run(s) of our A* + hFF and of FD astar(ff()) …",
+            inst.name, a.repeat
+        );
+        // Interleaved: both sides see the same machine load.
+        let mut ours = Ours::default();
+        let mut fd = Fd::default();
+        let mut fd_cpu = Vec::new();
+        let prepared = prepare(inst);
+        for r in 0..a.repeat {
+            match &prepared {
+                Ok((lifted, task)) => search_once(lifted, task, a.timeout, &mut ours),
+                Err(e) => ours.status = e.clone(),
+            }
+            let dir = work
+                .join(inst.name.replace('/', "_"))
+                .join(format!("run{r}"));
+            match run_fd_once(&runner, inst, &dir, a.timeout) {
+                Ok(v) => {
+                    fd.status = v["status"].as_str().unwrap_or("?").to_string();
+                    fd.length = v["plan_length"].as_u64();
+                    fd.expanded = v["expanded"].as_u64();
+                    fd.valid = v["valid"].as_bool();
+                    fd.error = v["error"].as_str().map(String::from);
+                    if let Some(t) = v["search_time_s"].as_f64() {
+                        fd.search_time_s_runs.push(t);
+                    }
+                    if let Some(c) = v["cpu_s"].as_f64() {
+                        fd_cpu.push(c);
+                    }
+                }
+                Err(e) => {
+                    fd.status = "error".into();
+                    fd.error = Some(e);
+                }
+            }
+            if ours.status != "solved" || fd.status != "solved" {
+                break;
+            }
+        }
+        ours.search_cpu_s = median(&ours.search_cpu_s_runs);
+        fd.search_time_s = median(&fd.search_time_s_runs);
+        fd.cpu_s = median(&fd_cpu);
+        if fd.status == "error" {
+            failed = true;
+            eprintln!(
+                "error: {}: Fast Downward failed: {}",
+                inst.name,
+                fd.error.as_deref().unwrap_or("")
+            );
+        }
+        let ratio = match (fd.search_time_s, ours.search_cpu_s) {
+            (Some(f), Some(o)) if o > 0.0 => Some(f / o),
+            _ => None,
+        };
+        let target_met = ratio.is_some_and(|r| r >= TARGET_RATIO)
+            && ours.valid == Some(true)
+            && matches!((ours.length, fd.length), (Some(o), Some(f)) if o as u64 <= f);
+        let row = Row {
+            instance: inst.name.clone(),
+            domain: inst.domain.display().to_string(),
+            problem: inst.problem.display().to_string(),
+            ours,
+            fd,
+            ratio,
+            target_met,
+        };
+        if a.json {
+            println!("{}", serde_json::to_string(&row).expect("rows serialise"));
+        }
+        rows.push(row);
+    }
+    if a.work_dir.is_none() {
+        let _ = std::fs::remove_dir_all(&work);
+    }
+    if !a.json {
+        print_table(&rows, a.repeat);
+    }
+    if failed {
+        Exit::Failure
+    } else {
+        Exit::Success
+    }
+}
+
+fn print_table(rows: &[Row], repeat: u32) {
+    println!(
+        "{:<30} {:>8} {:>7} {:>11} {:>10} {:>11} {:>10} {:>9} {:>8}  target",
+        "instance",
+        "len ours",
+        "len FD",
+        "exp ours",
+        "exp FD",
+        "search ours",
+        "search FD",
+        "FD/ours",
+        "FD cpu"
+    );
+    for r in rows {
+        println!(
+            "{:<30} {:>8} {:>7} {:>11} {:>10} {:>11} {:>10} {:>9} {:>8}  {}",
+            r.instance,
+            fmt_opt(r.ours.length),
+            fmt_opt(r.fd.length),
+            fmt_opt(r.ours.expanded),
+            fmt_opt(r.fd.expanded),
+            fmt_secs(r.ours.search_cpu_s),
+            fmt_secs(r.fd.search_time_s),
+            r.ratio
+                .map(|x| format!("{x:.2}x"))
+                .unwrap_or_else(|| "-".into()),
+            r.fd.cpu_s
+                .map(|x| format!("{x:.2}"))
+                .unwrap_or_else(|| "-".into()),
+            if r.target_met {
+                "met"
+            } else if r.ours.status != "solved" || r.fd.status != "solved" {
+                "n/a"
+            } else {
+                "MISSED"
+            }
+        );
+        if r.ours.status != "solved" {
+            println!("    ours: {}", r.ours.status);
+        }
+        if r.fd.status != "solved" {
+            println!(
+                "    FD: {} {}",
+                r.fd.status,
+                r.fd.error.as_deref().unwrap_or("")
+            );
+        }
+    }
+    let met = rows.iter().filter(|r| r.target_met).count();
+    println!(
+        "search seconds: ours = CPU of hFF construction + A* (median of {repeat}); FD = its \
+         \"Search time\" (median); FD cpu = whole FD process tree (median).\n\
+         target (FD/ours >= {TARGET_RATIO} and our plan no longer): met on {met} of {} instance(s)",
+        rows.len()
+    );
 }
