@@ -21,6 +21,7 @@
 //! fallback = true
 //! conflicts = "search"     # or "off"
 //! bound_sharing = "generation"   # or "immediate"
+//! stop_at_optimum = true
 //! local_expansions = 10000
 //! population_expansions = 200000
 //! ```
@@ -140,6 +141,9 @@ pub struct PlahxConfig {
     pub fallback: bool,
     pub conflicts: ConflictMode,
     pub bound_sharing: BoundSharing,
+    /// Stop as soon as the best archived plan costs no more than an admissible lower bound
+    /// (hmax of the initial state): no cheaper plan exists, so the returned plan cannot change.
+    pub stop_at_optimum: bool,
     /// Expansion budget of one local search (the paper leaves it open; subspace searches
     /// are meant to be small).
     pub local_expansions: u64,
@@ -171,6 +175,7 @@ impl Default for PlahxConfig {
             fallback: true,
             conflicts: ConflictMode::Search,
             bound_sharing: BoundSharing::Generation,
+            stop_at_optimum: true,
             local_expansions: 10_000,
             population_expansions: 200_000,
         }

@@ -14,7 +14,7 @@ use super::genome::ActionSpace;
 use super::island::Island;
 use super::local::{local_search, Fitness, LocalResult};
 use crate::ground::GroundTask;
-use crate::heuristic::FfHeuristic;
+use crate::heuristic::{Combine, FfHeuristic, Heuristic, RelaxationHeuristic};
 use crate::search::{astar, Limits, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
@@ -65,6 +65,8 @@ pub enum StopReason {
     Generations,
     /// The population phase spent its expansion budget (`population_expansions`).
     Effort,
+    /// The best archived plan meets the admissible lower bound: it is optimal.
+    Optimal,
     TimeLimit,
     Cancelled,
 }
@@ -119,6 +121,8 @@ pub struct PlahxReport {
     pub archive: Vec<ArchivedPlan>,
     pub f_global: Vec<BoundPoint>,
     pub conflicted_pairs: usize,
+    /// The admissible lower bound used by `stop_at_optimum` (hmax of s_I).
+    pub lower_bound: Option<u32>,
     pub cpu_seconds: f64,
     pub seconds: f64,
 }
@@ -217,11 +221,21 @@ pub fn run(
         archive: Vec::new(),
         f_global: Vec::new(),
         conflicted_pairs: 0,
+        lower_bound: None,
         cpu_seconds: 0.0,
         seconds: 0.0,
     };
     let (mut sum_genome, mut sum_subspace, mut sum_effective, mut searched) =
         (0usize, 0usize, 0usize, 0usize);
+    // hmax of s_I over all actions: no plan is cheaper.
+    let lower_bound = if config.stop_at_optimum && task.unsolvable.is_none() {
+        let view = SearchTask::new(task);
+        let mut hmax = RelaxationHeuristic::new(&view, Combine::Max);
+        hmax.evaluate(&view.initial_state())
+    } else {
+        None
+    };
+    report.lower_bound = lower_bound;
 
     if task.unsolvable.is_none() {
         for generation in 1..=config.generations {
@@ -377,6 +391,14 @@ pub fn run(
                 report.stop_reason = StopReason::ArchiveFull;
                 hub.broadcast(Signal::Stop);
                 break;
+            }
+            let best = report.archive.iter().map(|a| a.cost).min();
+            if let (Some(best), Some(lb)) = (best, lower_bound) {
+                if best <= lb {
+                    report.stop_reason = StopReason::Optimal;
+                    hub.broadcast(Signal::Stop);
+                    break;
+                }
             }
             if external_cancel.load(Ordering::Relaxed) {
                 report.stop_reason = StopReason::Cancelled;

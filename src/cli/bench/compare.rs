@@ -14,6 +14,7 @@
 //! The target (issue 2): on every instance our search at least 1.5× faster than FD's, with a
 //! plan no longer than FD's.
 
+use super::baselines::{median, run_baseline, shared_dir, thread_cpu_seconds};
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::ground::{ground, GroundTask};
@@ -22,9 +23,7 @@ use plahx_core::pddl::{load_task, LiftedTask};
 use plahx_core::search::{self, Limits, Outcome, SearchOptions, SearchTask};
 use plahx_core::validate::validate_names;
 use serde::Serialize;
-use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Duration;
 
 /// The issue's instances, as `FOLDER/PROBLEM` under `benchmarks/ipc/downward-benchmarks`.
@@ -117,70 +116,6 @@ struct Row {
     ratio: Option<f64>,
     /// Ratio ≥ 1.5 and our plan no longer than FD's.
     target_met: bool,
-}
-
-fn thread_cpu_seconds() -> f64 {
-    // SAFETY: clock_gettime only writes the timespec we pass; the clock id is a constant.
-    unsafe {
-        let mut t: libc::timespec = std::mem::zeroed();
-        libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t);
-        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
-    }
-}
-
-fn median(v: &[f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    Some(if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        (s[n / 2 - 1] + s[n / 2]) / 2.0
-    })
-}
-
-/// The reference directory: `--shared`, `$PLAHX_SHARED`, `./../shared`, or `../shared` beside
-/// the repository this binary was built from.
-fn shared_dir(arg: &Option<PathBuf>) -> Result<PathBuf, String> {
-    let runner = |d: &Path| d.join("tools").join("run-baselines");
-    if let Some(d) = arg {
-        return if runner(d).is_file() {
-            Ok(d.clone())
-        } else {
-            Err(format!(
-                "{} has no tools/run-baselines (the Fast Downward runner)",
-                d.display()
-            ))
-        };
-    }
-    let mut candidates: Vec<PathBuf> = Vec::new();
-    if let Some(d) = std::env::var_os("PLAHX_SHARED") {
-        candidates.push(PathBuf::from(d));
-    }
-    candidates.push(PathBuf::from("..").join("shared"));
-    candidates.push(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("..")
-            .join("shared"),
-    );
-    candidates
-        .iter()
-        .find(|d| runner(d).is_file())
-        .cloned()
-        .ok_or_else(|| {
-            format!(
-                "Fast Downward's runner tools/run-baselines was not found in any of {}; \
-                 pass --shared DIR (the reference material with benchmarks/ and tools/)",
-                candidates
-                    .iter()
-                    .map(|d| d.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        })
 }
 
 fn instances(spec: &str, shared: &Path) -> Result<Vec<Instance>, String> {
@@ -280,41 +215,6 @@ fn search_once(lifted: &LiftedTask, task: &GroundTask, timeout: f64, ours: &mut 
     };
 }
 
-/// One `run-baselines … --planners fd-astar-ff` call; its JSON line.
-fn run_fd_once(
-    runner: &Path,
-    inst: &Instance,
-    out_dir: &Path,
-    timeout: f64,
-) -> Result<Value, String> {
-    let out = Command::new(runner)
-        .arg(&inst.domain)
-        .arg(&inst.problem)
-        .arg(out_dir)
-        .args(["--planners", "fd-astar-ff", "--timeout"])
-        .arg(format!("{timeout}"))
-        .output()
-        .map_err(|e| format!("cannot run {}: {e}", runner.display()))?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    text.lines()
-        .rev()
-        .find_map(|l| {
-            serde_json::from_str::<Value>(l)
-                .ok()
-                .filter(|v| v["planner"] == "fd-astar-ff")
-        })
-        .ok_or_else(|| {
-            format!(
-                "run-baselines printed no result (exit {:?}): {}",
-                out.status.code(),
-                String::from_utf8_lossy(&out.stderr)
-                    .lines()
-                    .last()
-                    .unwrap_or("")
-            )
-        })
-}
-
 fn fmt_opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map(|x| x.to_string()).unwrap_or_else(|| "-".into())
 }
@@ -331,7 +231,6 @@ pub fn run(a: CompareArgs) -> Exit {
             return Exit::InputError;
         }
     };
-    let runner = shared.join("tools").join("run-baselines");
     let insts = match instances(&a.instances, &shared) {
         Ok(v) => v,
         Err(e) => {
@@ -365,7 +264,14 @@ pub fn run(a: CompareArgs) -> Exit {
             let dir = work
                 .join(inst.name.replace('/', "_"))
                 .join(format!("run{r}"));
-            match run_fd_once(&runner, inst, &dir, a.timeout) {
+            match run_baseline(
+                &shared,
+                "fd-astar-ff",
+                &inst.domain,
+                &inst.problem,
+                &dir,
+                a.timeout,
+            ) {
                 Ok(v) => {
                     fd.status = v["status"].as_str().unwrap_or("?").to_string();
                     fd.length = v["plan_length"].as_u64();

@@ -1,8 +1,10 @@
 //! `plahx bench …`: benchmark data (generate, import) and measurements (compare).
 
+mod baselines;
 mod compare;
 mod generate;
 mod import;
+mod planners;
 mod svg;
 mod sweep;
 
@@ -24,6 +26,9 @@ enum BenchCommand {
     ImportSaycanpay(import::ImportArgs),
     /// Our A* + hFF against Fast Downward's astar(ff()) side by side (needs ../shared/tools).
     Compare(compare::CompareArgs),
+    /// PLAHX beside our A*, our GBFS and Fast Downward's lama-first and astar(ff()) on IPC
+    /// instances and the paper's four domains (needs ../shared/tools).
+    Planners(planners::PlannersArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
 }
@@ -34,5 +39,6 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::ImportSaycanpay(a) => import::run(a),
         BenchCommand::Compare(a) => compare::run(a),
         BenchCommand::Sweep(a) => sweep::run(a),
+        BenchCommand::Planners(a) => planners::run(a),
     }
 }

@@ -5,6 +5,7 @@
 //! every solvable task succeeds). Each run is single-threaded; runs execute in parallel and
 //! each is timed by its own thread's CPU clock, so the numbers do not depend on `--jobs`.
 
+use super::baselines::thread_cpu_seconds;
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::ground::ground;
@@ -68,15 +69,6 @@ struct Cell {
     success_rate: f64,
     mean_cpu_seconds: f64,
     mean_expansions: f64,
-}
-
-fn thread_cpu_seconds() -> f64 {
-    // SAFETY: clock_gettime writes the timespec we pass; the clock id is a constant.
-    unsafe {
-        let mut t: libc::timespec = std::mem::zeroed();
-        libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t);
-        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
-    }
 }
 
 fn load(args: &SweepArgs) -> Result<Vec<Instance>, String> {
