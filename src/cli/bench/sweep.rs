@@ -10,7 +10,7 @@ use crate::cli::Exit;
 use clap::Args;
 use plahx_core::ground::ground;
 use plahx_core::pddl::{load_task, LiftedTask};
-use plahx_core::plahx::{PlahxConfig, RunLimits, SubspaceLimit};
+use plahx_core::plahx::{ConflictMode, PlahxConfig, RunLimits, SubspaceLimit};
 use plahx_core::planner::{plahx_and_validate, Status};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -41,6 +41,9 @@ pub struct SweepArgs {
     /// Keep the full-space fallback on (success is then about the whole planner).
     #[arg(long)]
     fallback: bool,
+    /// Switch the conflict recorder off (the ablation).
+    #[arg(long)]
+    no_conflicts: bool,
     /// Runs in parallel.
     #[arg(long, default_value_t = std::thread::available_parallelism().map_or(1, |n| n.get()))]
     jobs: usize,
@@ -158,6 +161,7 @@ pub fn run(a: SweepArgs) -> Exit {
                     seed: a.seed,
                     fallback: a.fallback,
                     islands: 1,
+                    conflicts: if a.no_conflicts { ConflictMode::Off } else { ConflictMode::Search },
                     ..PlahxConfig::default()
                 };
                 let limits = RunLimits {
