@@ -143,12 +143,17 @@ struct Grounder<'t> {
     atom_ids: FxHashMap<AtomKey, u32>,
     atoms: Vec<AtomKey>,
     by_predicate: Vec<Vec<u32>>,
+    /// (predicate, argument position, object) → atoms with that object at that position: the
+    /// join reads the shortest such list instead of every atom of the predicate.
+    by_argument: FxHashMap<(u32, u32, u32), Vec<u32>>,
     queue: VecDeque<u32>,
     /// For each predicate, the (schema, precondition index) pairs it can trigger.
     triggers: Vec<Vec<(usize, usize)>>,
+    /// Per schema and parameter: the objects it may take, as a list and as a membership test.
     candidates: Vec<Vec<Vec<ObjectId>>>,
+    allowed: Vec<Vec<Vec<bool>>>,
     seen_actions: FxHashSet<Box<[u32]>>,
-    /// Instantiated actions: schema, args; effects and negative preconditions as atom keys.
+    /// Instantiated actions: schema and arguments.
     found: Vec<(usize, Vec<ObjectId>)>,
 }
 
@@ -185,10 +190,25 @@ pub fn ground(task: &LiftedTask) -> GroundTask {
             triggers[a.predicate as usize].push((si, k));
         }
     }
-    let candidates = dom
+    let candidates: Vec<Vec<Vec<ObjectId>>> = dom
         .schemas
         .iter()
         .map(|s| s.params.iter().map(|p| task.candidates(&p.types)).collect())
+        .collect();
+    let allowed = candidates
+        .iter()
+        .map(|params| {
+            params
+                .iter()
+                .map(|objs| {
+                    let mut v = vec![false; task.objects.len()];
+                    for &o in objs {
+                        v[o as usize] = true;
+                    }
+                    v
+                })
+                .collect()
+        })
         .collect();
     let mut g = Grounder {
         task,
@@ -196,9 +216,11 @@ pub fn ground(task: &LiftedTask) -> GroundTask {
         atom_ids: FxHashMap::default(),
         atoms: Vec::new(),
         by_predicate: vec![Vec::new(); n_preds],
+        by_argument: FxHashMap::default(),
         queue: VecDeque::new(),
         triggers,
         candidates,
+        allowed,
         seen_actions: FxHashSet::default(),
         found: Vec::new(),
     };
@@ -208,25 +230,39 @@ pub fn ground(task: &LiftedTask) -> GroundTask {
         key.extend_from_slice(&a.args);
         g.intern(key.into_boxed_slice());
     }
+    let mut complete: Vec<Box<[u32]>> = Vec::new();
+    let mut bound = Vec::new();
     // Schemas without positive preconditions are instantiated once, up front.
     for (si, s) in dom.schemas.iter().enumerate() {
         if s.pre.is_empty() {
             let mut binding = vec![UNBOUND; s.params.len()];
-            g.complete(si, &mut binding, &mut Vec::new());
+            g.enumerate_free(si, &mut binding, &mut complete);
+            g.record(si, &mut complete);
         }
     }
+    let mut binding = Vec::new();
+    let mut remaining = Vec::new();
     while let Some(f) = g.queue.pop_front() {
-        let key = g.atoms[f as usize].clone();
-        let pred = key[0] as usize;
+        let pred = g.atoms[f as usize][0] as usize;
         for t in 0..g.triggers[pred].len() {
             let (si, k) = g.triggers[pred][t];
             let s = &dom.schemas[si];
-            let mut binding = vec![UNBOUND; s.params.len()];
-            if !g.unify(si, &s.pre[k], &key[1..], &mut binding, &mut Vec::new()) {
+            binding.clear();
+            binding.resize(s.params.len(), UNBOUND);
+            bound.clear();
+            if !g.unify(
+                si,
+                &s.pre[k],
+                &g.atoms[f as usize][1..],
+                &mut binding,
+                &mut bound,
+            ) {
                 continue;
             }
-            let mut remaining: Vec<usize> = (0..s.pre.len()).filter(|&i| i != k).collect();
-            g.join(si, &mut binding, &mut remaining);
+            remaining.clear();
+            remaining.extend((0..s.pre.len()).filter(|&i| i != k));
+            g.join(si, &mut binding, &mut remaining, &mut complete);
+            g.record(si, &mut complete);
         }
     }
     g.finish(start)
@@ -239,6 +275,12 @@ impl<'t> Grounder<'t> {
         }
         let id = self.atoms.len() as u32;
         self.by_predicate[key[0] as usize].push(id);
+        for (pos, &o) in key[1..].iter().enumerate() {
+            self.by_argument
+                .entry((key[0], pos as u32, o))
+                .or_default()
+                .push(id);
+        }
         self.atom_ids.insert(key.clone(), id);
         self.atoms.push(key);
         self.queue.push_back(id);
@@ -262,10 +304,7 @@ impl<'t> Grounder<'t> {
                 Arg::Param(p) => {
                     let p = p as usize;
                     if binding[p] == UNBOUND {
-                        if self
-                            .task
-                            .fits(o, &self.task.domain.schemas[si].params[p].types)
-                        {
+                        if self.allowed[si][p][o as usize] {
                             binding[p] = o;
                             bound.push(p);
                             true
@@ -288,41 +327,53 @@ impl<'t> Grounder<'t> {
         true
     }
 
-    fn join(&mut self, si: usize, binding: &mut Vec<u32>, remaining: &mut Vec<usize>) {
+    /// Completes `binding` by joining the `remaining` positive preconditions against the atoms
+    /// reached so far; every complete binding that passes the rest of the precondition is
+    /// appended to `out`. Reads only: the caller records the results.
+    fn join(
+        &self,
+        si: usize,
+        binding: &mut Vec<u32>,
+        remaining: &mut Vec<usize>,
+        out: &mut Vec<Box<[u32]>>,
+    ) {
         let schema: &Schema = &self.task.domain.schemas[si];
         if remaining.is_empty() {
-            self.complete(si, binding, &mut Vec::new());
+            self.enumerate_free(si, binding, out);
             return;
         }
-        // Most bound arguments first: the join then filters instead of enumerating.
+        let value = |x: &Arg, binding: &[u32]| match *x {
+            Arg::Object(o) => Some(o),
+            Arg::Param(p) => Some(binding[p as usize]).filter(|&b| b != UNBOUND),
+        };
+        // The atom with the shortest candidate list goes next.
+        let candidates = |k: usize, binding: &[u32]| -> &[u32] {
+            let a = &schema.pre[k];
+            let mut best: &[u32] = &self.by_predicate[a.predicate as usize];
+            for (pos, x) in a.args.iter().enumerate() {
+                if let Some(o) = value(x, binding) {
+                    let list = self
+                        .by_argument
+                        .get(&(a.predicate, pos as u32, o))
+                        .map_or(&[][..], |v| v.as_slice());
+                    if list.len() < best.len() {
+                        best = list;
+                    }
+                }
+            }
+            best
+        };
         let (pos, &k) = remaining
             .iter()
             .enumerate()
-            .max_by_key(|(_, &k)| {
-                let a = &schema.pre[k];
-                let bound = a
-                    .args
-                    .iter()
-                    .filter(|x| match x {
-                        Arg::Object(_) => true,
-                        Arg::Param(p) => binding[*p as usize] != UNBOUND,
-                    })
-                    .count();
-                (
-                    bound,
-                    std::cmp::Reverse(self.by_predicate[a.predicate as usize].len()),
-                )
-            })
+            .min_by_key(|(_, &k)| candidates(k, binding).len())
             .unwrap();
         remaining.swap_remove(pos);
-        let atom = schema.pre[k].clone();
-        let n = self.by_predicate[atom.predicate as usize].len();
+        let atom = &schema.pre[k];
         let mut bound = Vec::new();
-        for i in 0..n {
-            let id = self.by_predicate[atom.predicate as usize][i];
-            let key = self.atoms[id as usize].clone();
-            if self.unify(si, &atom, &key[1..], binding, &mut bound) {
-                self.join(si, binding, remaining);
+        for &id in candidates(k, binding) {
+            if self.unify(si, atom, &self.atoms[id as usize][1..], binding, &mut bound) {
+                self.join(si, binding, remaining, out);
                 for &p in &bound {
                     binding[p] = UNBOUND;
                 }
@@ -334,13 +385,13 @@ impl<'t> Grounder<'t> {
         remaining.swap(pos, last);
     }
 
-    /// Enumerates parameters that no positive precondition binds, then checks the rest of the
-    /// precondition and records the action.
-    fn complete(&mut self, si: usize, binding: &mut Vec<u32>, _scratch: &mut Vec<usize>) {
+    /// Enumerates parameters that no positive precondition binds, then checks (in)equalities
+    /// and static negative preconditions; appends each surviving binding to `out`.
+    fn enumerate_free(&self, si: usize, binding: &mut Vec<u32>, out: &mut Vec<Box<[u32]>>) {
         if let Some(p) = binding.iter().position(|&b| b == UNBOUND) {
-            for i in 0..self.candidates[si][p].len() {
-                binding[p] = self.candidates[si][p][i];
-                self.complete(si, binding, _scratch);
+            for &o in &self.candidates[si][p] {
+                binding[p] = o;
+                self.enumerate_free(si, binding, out);
             }
             binding[p] = UNBOUND;
             return;
@@ -362,17 +413,26 @@ impl<'t> Grounder<'t> {
                 return;
             }
         }
-        let mut akey = Vec::with_capacity(1 + binding.len());
-        akey.push(si as u32);
-        akey.extend_from_slice(binding);
-        if !self.seen_actions.insert(akey.into_boxed_slice()) {
-            return;
+        out.push(binding.clone().into_boxed_slice());
+    }
+
+    /// Records the complete bindings of schema `si` found by a join: new actions, and their
+    /// add effects as reached atoms.
+    fn record(&mut self, si: usize, complete: &mut Vec<Box<[u32]>>) {
+        let task = self.task;
+        for binding in complete.drain(..) {
+            let mut akey = Vec::with_capacity(1 + binding.len());
+            akey.push(si as u32);
+            akey.extend_from_slice(&binding);
+            if !self.seen_actions.insert(akey.into_boxed_slice()) {
+                continue;
+            }
+            for a in &task.domain.schemas[si].add {
+                let k = self.key(a, &binding);
+                self.intern(k);
+            }
+            self.found.push((si, binding.into_vec()));
         }
-        let adds: Vec<AtomKey> = schema.add.iter().map(|a| self.key(a, binding)).collect();
-        for k in adds {
-            self.intern(k);
-        }
-        self.found.push((si, binding.clone()));
     }
 
     fn key(&self, a: &LiftedAtom, binding: &[u32]) -> AtomKey {
