@@ -161,7 +161,11 @@ pub fn run(a: SweepArgs) -> Exit {
                     seed: a.seed,
                     fallback: a.fallback,
                     islands: 1,
-                    conflicts: if a.no_conflicts { ConflictMode::Off } else { ConflictMode::Search },
+                    conflicts: if a.no_conflicts {
+                        ConflictMode::Off
+                    } else {
+                        ConflictMode::Search
+                    },
                     ..PlahxConfig::default()
                 };
                 let limits = RunLimits {
