@@ -43,14 +43,14 @@ pub struct PlanArgs {
     /// with astar), goalcount, blind. plahx always uses hFF.
     #[arg(long, default_value = "ff")]
     heuristic: HeuristicKind,
-    /// Search time limit in seconds.
+    /// Time limit in seconds (plahx: the whole run, population and fallback).
     #[arg(long, value_name = "S")]
     time_limit: Option<f64>,
     /// Maximum number of expansions (astar/gbfs; ignored by plahx, whose effort is set by
     /// --local-expansions and --population-expansions).
     #[arg(long, value_name = "N")]
     node_limit: Option<u64>,
-    /// Approximate search memory limit in MiB.
+    /// Approximate search memory limit in MiB (astar/gbfs).
     #[arg(long, value_name = "MIB")]
     memory_limit: Option<usize>,
     /// Write the plan to FILE (IPC format) instead of standard output.
