@@ -6,7 +6,7 @@
 //! - [`ground`]: instantiate the lifted model into a [`ground::GroundTask`] (facts and actions
 //!   by index), keeping only what is relaxed-reachable;
 //! - [`search`]: packed states, the state registry, successor generation, A* and GBFS;
-//! - [`heuristic`]: hFF, hadd, hmax and goal count over the delete relaxation;
+//! - [`heuristic`]: hFF, hadd, hmax, LM-cut and goal count over the delete relaxation;
 //! - [`validate`]: plan checking against the *lifted* model, independent of grounding;
 //! - [`plahx`]: the PLAHX population search over action subspaces;
 //! - [`plan`]: reading and writing plans in the IPC format;

@@ -39,8 +39,8 @@ pub struct PlanArgs {
     /// search over all actions).
     #[arg(long, default_value = "plahx", value_parser = ["plahx", "astar", "gbfs"])]
     planner: String,
-    /// Heuristic of astar/gbfs: ff (hFF), add (hadd), max (hmax, admissible: optimal plans
-    /// with astar), goalcount, blind. plahx always uses hFF.
+    /// Heuristic of astar/gbfs: ff (hFF), add (hadd), max (hmax) and lmcut (LM-cut), both
+    /// admissible (optimal plans with astar), goalcount, blind. plahx always uses hFF.
     #[arg(long, default_value = "ff")]
     heuristic: HeuristicKind,
     /// Time limit in seconds (plahx: the whole run, population and fallback).
@@ -308,8 +308,8 @@ fn emit(a: &PlanArgs, r: &PlanReport) -> Exit {
                 None => "nobody".into(),
             };
             eprintln!(
-                "plahx: plan from {source}; {} generations, {} local searches ({} memoised), stop: {:?}",
-                p.generations, p.local_searches, p.local_searches_memoised, p.stop_reason
+                "plahx: plan from {source}; {} generations, {} local searches (+{} answered by the memo, {} skipped at the stop), stop: {:?}",
+                p.generations, p.local_searches, p.local_searches_memoised, p.local_searches_skipped, p.stop_reason
             );
             eprintln!(
                 "plahx: |A| = {}, critical {}, |A^(i)| mean {:.1} max {}, |Ā^(i)| mean {:.1}, PSCR {:.3}, archive {}, f_global {:?}, cpu {:.3}s",

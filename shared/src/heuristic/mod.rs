@@ -7,11 +7,13 @@
 mod blind;
 mod ff;
 mod goal_count;
+mod lmcut;
 mod relaxation;
 
 pub use blind::Blind;
 pub use ff::FfHeuristic;
 pub use goal_count::GoalCount;
+pub use lmcut::LmCut;
 pub use relaxation::{Combine, RelaxationHeuristic, RelaxedExploration};
 
 use crate::search::{registry::PackedState, SearchTask};
@@ -42,6 +44,8 @@ pub enum HeuristicKind {
     Add,
     /// hmax: max of relaxed fact costs (admissible).
     Max,
+    /// LM-cut: disjunctive action landmarks (admissible, much tighter than hmax).
+    Lmcut,
     /// Number of unsatisfied goal facts.
     GoalCount,
     /// 0 for every state (admissible; uninformed search).
@@ -49,10 +53,11 @@ pub enum HeuristicKind {
 }
 
 impl HeuristicKind {
-    pub const ALL: [HeuristicKind; 5] = [
+    pub const ALL: [HeuristicKind; 6] = [
         HeuristicKind::Ff,
         HeuristicKind::Add,
         HeuristicKind::Max,
+        HeuristicKind::Lmcut,
         HeuristicKind::GoalCount,
         HeuristicKind::Blind,
     ];
@@ -62,6 +67,7 @@ impl HeuristicKind {
             HeuristicKind::Ff => "ff",
             HeuristicKind::Add => "add",
             HeuristicKind::Max => "max",
+            HeuristicKind::Lmcut => "lmcut",
             HeuristicKind::GoalCount => "goalcount",
             HeuristicKind::Blind => "blind",
         }
@@ -84,6 +90,7 @@ impl HeuristicKind {
             HeuristicKind::Ff => Box::new(FfHeuristic::new(task)),
             HeuristicKind::Add => Box::new(RelaxationHeuristic::new(task, Combine::Sum)),
             HeuristicKind::Max => Box::new(RelaxationHeuristic::new(task, Combine::Max)),
+            HeuristicKind::Lmcut => Box::new(LmCut::new(task)),
             HeuristicKind::GoalCount => Box::new(GoalCount::new(task)),
             HeuristicKind::Blind => Box::new(Blind::new(task)),
         }
@@ -97,7 +104,9 @@ impl std::str::FromStr for HeuristicKind {
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| {
-                format!("unknown heuristic `{s}` (expected ff, add, max, goalcount or blind)")
+                format!(
+                    "unknown heuristic `{s}` (expected ff, add, max, lmcut, goalcount or blind)"
+                )
             })
     }
 }

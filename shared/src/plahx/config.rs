@@ -142,7 +142,8 @@ pub struct PlahxConfig {
     pub conflicts: ConflictMode,
     pub bound_sharing: BoundSharing,
     /// Stop as soon as the best archived plan costs no more than an admissible lower bound
-    /// (hmax of the initial state): no cheaper plan exists, so the returned plan cannot change.
+    /// (LM-cut of the initial state): no cheaper plan exists, so the returned plan cannot
+    /// change.
     pub stop_at_optimum: bool,
     /// Expansion budget of one local search (the paper leaves it open; subspace searches
     /// are meant to be small).

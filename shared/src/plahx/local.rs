@@ -38,6 +38,8 @@ pub struct LocalResult {
     pub stats: SearchStats,
     /// Set when the memo answered instead of a search.
     pub memoised: bool,
+    /// Set when the search was not run because the run was already stopping.
+    pub skipped: bool,
     /// Precondition conflicts the search observed (empty when the recorder is off).
     pub events: Vec<ConflictEvent>,
 }
@@ -87,6 +89,7 @@ pub fn local_search(
         subspace_size: subspace.len(),
         stats: r.stats,
         memoised: false,
+        skipped: false,
         events,
     }
 }

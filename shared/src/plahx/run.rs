@@ -14,7 +14,7 @@ use super::genome::ActionSpace;
 use super::island::Island;
 use super::local::{local_search, Fitness, LocalResult};
 use crate::ground::GroundTask;
-use crate::heuristic::{Combine, FfHeuristic, Heuristic, RelaxationHeuristic};
+use crate::heuristic::{FfHeuristic, Heuristic, LmCut};
 use crate::search::{astar, Limits, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
@@ -111,6 +111,8 @@ pub struct PlahxReport {
     pub local_searches: usize,
     /// Local searches answered by the memo of already-searched subspaces.
     pub local_searches_memoised: usize,
+    /// Local searches not run because the run was stopping (archive full, time, Ctrl-C).
+    pub local_searches_skipped: usize,
     /// Expansions, generated and evaluated states of all local searches; expansions of the
     /// fallback.
     pub expansions: u64,
@@ -121,7 +123,7 @@ pub struct PlahxReport {
     pub archive: Vec<ArchivedPlan>,
     pub f_global: Vec<BoundPoint>,
     pub conflicted_pairs: usize,
-    /// The admissible lower bound used by `stop_at_optimum` (hmax of s_I).
+    /// The admissible lower bound used by `stop_at_optimum` (LM-cut of s_I).
     pub lower_bound: Option<u32>,
     pub cpu_seconds: f64,
     pub seconds: f64,
@@ -213,6 +215,7 @@ pub fn run(
         generations: 0,
         local_searches: 0,
         local_searches_memoised: 0,
+        local_searches_skipped: 0,
         expansions: 0,
         generated: 0,
         evaluated: 0,
@@ -227,11 +230,10 @@ pub fn run(
     };
     let (mut sum_genome, mut sum_subspace, mut sum_effective, mut searched) =
         (0usize, 0usize, 0usize, 0usize);
-    // hmax of s_I over all actions: no plan is cheaper.
+    // LM-cut of s_I over all actions: no plan is cheaper.
     let lower_bound = if config.stop_at_optimum && task.unsolvable.is_none() {
         let view = SearchTask::new(task);
-        let mut hmax = RelaxationHeuristic::new(&view, Combine::Max);
-        hmax.evaluate(&view.initial_state())
+        LmCut::new(&view).evaluate(&view.initial_state())
     } else {
         None
     };
@@ -275,7 +277,8 @@ pub fn run(
                     fitness: Fitness::UNKNOWN,
                     subspace_size: subspace.len(),
                     stats: SearchStats::default(),
-                    memoised: true,
+                    memoised: false,
+                    skipped: true,
                     events: Vec::new(),
                 };
                 if stop.load(Ordering::Relaxed)
@@ -293,7 +296,13 @@ pub fn run(
                 };
                 if let Some(&(bound_then, fitness)) = memo.lock().expect("memo lock").get(&key) {
                     if bound_now <= bound_then {
-                        return (LocalResult { fitness, ..skipped }, genome.len());
+                        let memo_hit = LocalResult {
+                            fitness,
+                            memoised: true,
+                            skipped: false,
+                            ..skipped
+                        };
+                        return (memo_hit, genome.len());
                     }
                 }
                 let own_bound;
@@ -332,6 +341,10 @@ pub fn run(
             for (r, genome_len) in &results {
                 if r.memoised {
                     report.local_searches_memoised += 1;
+                    continue;
+                }
+                if r.skipped {
+                    report.local_searches_skipped += 1;
                     continue;
                 }
                 searched += 1;

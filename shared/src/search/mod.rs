@@ -156,7 +156,8 @@ impl<'o> Watchdog<'o> {
         Watchdog {
             start: Instant::now(),
             options,
-            countdown: Self::PERIOD,
+            // The first expansion checks everything, so a search started cancelled stops at once.
+            countdown: 1,
         }
     }
 
