@@ -28,7 +28,7 @@ fn problem(goal: &str) -> String {
 fn evaluate_all(goal: &str) -> Vec<(HeuristicKind, Option<u32>)> {
     let (lifted, _) = parse_task(
         &SourceFile::new("d", LOGISTICS),
-        &SourceFile::new("p", &problem(goal)),
+        &SourceFile::new("p", problem(goal)),
     )
     .unwrap();
     let g = ground(&lifted);
@@ -111,7 +111,7 @@ fn goal_states_are_zero_and_dead_ends_are_none() {
 fn preferred_operators_are_applicable_relaxed_plan_actions() {
     let (lifted, _) = parse_task(
         &SourceFile::new("d", LOGISTICS),
-        &SourceFile::new("p", &problem("(lies x d) (lies y a)")),
+        &SourceFile::new("p", problem("(lies x d) (lies y a)")),
     )
     .unwrap();
     let g = ground(&lifted);
@@ -141,7 +141,7 @@ fn admissible_heuristics_find_the_same_optimal_length() {
     ] {
         let (lifted, _) = parse_task(
             &SourceFile::new("d", LOGISTICS),
-            &SourceFile::new("p", &problem(goal)),
+            &SourceFile::new("p", problem(goal)),
         )
         .unwrap();
         let lengths: Vec<usize> = [

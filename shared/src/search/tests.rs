@@ -26,7 +26,7 @@ fn ring(n: usize) -> GroundTask {
         n / 2
     );
     ground(
-        &parse_task(&SourceFile::new("d", d), &SourceFile::new("p", &p))
+        &parse_task(&SourceFile::new("d", d), &SourceFile::new("p", p))
             .unwrap()
             .0,
     )
