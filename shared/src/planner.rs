@@ -103,7 +103,7 @@ pub fn plahx_and_validate(
 ) -> Result<PlanReport, String> {
     let mut report = PlanReport::empty(task);
     let mut r = plahx::run(task, config, limits)?;
-    report.expanded = r.expansions + r.fallback_expansions;
+    report.expanded = r.expansions + r.fallback_expansions + r.polish_expansions;
     report.generated = r.generated;
     report.evaluated = r.evaluated;
     report.search_seconds = r.seconds;

@@ -126,6 +126,13 @@ struct PlahxFlags {
     /// thread-independent) or immediate [default: generation].
     #[arg(long, value_name = "WHEN", value_parser = ["generation", "immediate"])]
     bound_sharing: Option<String>,
+    /// Expansion budget of the polishing search, which looks for a plan cheaper than the
+    /// population's unless that one is proven optimal [default: 100000].
+    #[arg(long, value_name = "N")]
+    polish_expansions: Option<u64>,
+    /// No polishing: return the population's best plan as the paper does.
+    #[arg(long)]
+    no_polish: bool,
     /// Do not fall back to a full-space search when M generations find nothing.
     #[arg(long)]
     no_fallback: bool,
@@ -152,7 +159,8 @@ impl PlahxFlags {
              mutation_divisor => mutation_divisor, rho0 => rho0, rho_decay => rho_decay, tau => tau,
              weight_floor => weight_floor, islands => islands, migrate_every => migrate_every,
              migrants => migrants, seed => seed, threads => threads,
-             local_expansions => local_expansions, population_expansions => population_expansions);
+             local_expansions => local_expansions, population_expansions => population_expansions,
+             polish_expansions => polish_expansions);
         if let Some(b) = &self.bound_sharing {
             c.bound_sharing = if b == "immediate" {
                 BoundSharing::Immediate
@@ -162,6 +170,9 @@ impl PlahxFlags {
         }
         if self.no_fallback {
             c.fallback = false;
+        }
+        if self.no_polish {
+            c.polish_expansions = 0;
         }
         if self.no_conflicts {
             c.conflicts = ConflictMode::Off;
@@ -305,6 +316,7 @@ fn emit(a: &PlanArgs, r: &PlanReport) -> Exit {
                     format!("island {island}, individual {individual}, generation {generation}")
                 }
                 Some(plahx_core::plahx::PlanSource::Fallback) => "the full-space fallback".into(),
+                Some(plahx_core::plahx::PlanSource::Polish) => "the polishing search".into(),
                 None => "nobody".into(),
             };
             eprintln!(

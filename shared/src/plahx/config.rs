@@ -22,6 +22,7 @@
 //! conflicts = "search"     # or "off"
 //! bound_sharing = "generation"   # or "immediate"
 //! stop_at_optimum = true
+//! polish_expansions = 100000
 //! local_expansions = 10000
 //! population_expansions = 200000
 //! ```
@@ -145,6 +146,10 @@ pub struct PlahxConfig {
     /// (LM-cut of the initial state): no cheaper plan exists, so the returned plan cannot
     /// change.
     pub stop_at_optimum: bool,
+    /// Expansion budget of the polishing search: when the population phase ends with a plan
+    /// not proven optimal, one full-space A* bounded by that plan's cost looks for a cheaper
+    /// one. 0 = no polishing (the pure method's plan is returned).
+    pub polish_expansions: u64,
     /// Expansion budget of one local search (the paper leaves it open; subspace searches
     /// are meant to be small).
     pub local_expansions: u64,
@@ -177,6 +182,7 @@ impl Default for PlahxConfig {
             conflicts: ConflictMode::Search,
             bound_sharing: BoundSharing::Generation,
             stop_at_optimum: true,
+            polish_expansions: 100_000,
             local_expansions: 10_000,
             population_expansions: 200_000,
         }

@@ -43,6 +43,9 @@ pub enum PlanSource {
     },
     /// The full-action-space A* run after M generations with an empty archive.
     Fallback,
+    /// The full-action-space A* bounded by the archive's best cost, run when the population
+    /// phase ends with a plan not proven optimal.
+    Polish,
 }
 
 /// A plan of the archive Π*.
@@ -119,6 +122,8 @@ pub struct PlahxReport {
     pub generated: u64,
     pub evaluated: u64,
     pub fallback_expansions: u64,
+    /// Expansions of the polishing search (0 when it did not run).
+    pub polish_expansions: u64,
     pub archive_size: usize,
     pub archive: Vec<ArchivedPlan>,
     pub f_global: Vec<BoundPoint>,
@@ -220,6 +225,7 @@ pub fn run(
         generated: 0,
         evaluated: 0,
         fallback_expansions: 0,
+        polish_expansions: 0,
         archive_size: 0,
         archive: Vec::new(),
         f_global: Vec::new(),
@@ -487,6 +493,54 @@ pub fn run(
             Outcome::Cancelled => report.stop_reason = StopReason::Cancelled,
             Outcome::Exhausted => report.proved_unsolvable = true,
             Outcome::BoundExhausted => {}
+        }
+    }
+    // Polish: one full-space A* that may only return a plan cheaper than the best archived
+    // one (nodes with f ≥ that cost are pruned), within its own expansion budget.
+    let best_cost = report.archive.iter().map(|a| a.cost).min();
+    let proven = matches!((best_cost, lower_bound), (Some(b), Some(lb)) if b <= lb);
+    let polishable = matches!(
+        report.stop_reason,
+        StopReason::ArchiveFull | StopReason::Generations | StopReason::Effort
+    ) && !report.fallback_used;
+    if let (Some(best), true) = (
+        best_cost,
+        config.polish_expansions > 0 && polishable && !proven,
+    ) {
+        let view = SearchTask::new(task);
+        let mut h = FfHeuristic::new(&view);
+        let options = SearchOptions {
+            limits: Limits {
+                time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
+                expansions: Some(config.polish_expansions),
+                ..Default::default()
+            },
+            bound: Some(SharedBound::new(best)),
+            cancel: Some(external_cancel.clone()),
+            ..SearchOptions::default()
+        };
+        let r = astar(&view, &mut h, &options);
+        report.polish_expansions = r.stats.expanded;
+        report.generated += r.stats.generated;
+        report.evaluated += r.stats.evaluated;
+        match r.outcome {
+            Outcome::Solved { plan, cost } => {
+                let seconds = started.elapsed().as_secs_f64();
+                report.f_global.push(BoundPoint {
+                    seconds,
+                    generation: report.generations as u32,
+                    value: cost,
+                });
+                report.archive.push(ArchivedPlan {
+                    plan,
+                    cost,
+                    source: PlanSource::Polish,
+                    seconds,
+                });
+            }
+            Outcome::Cancelled => report.stop_reason = StopReason::Cancelled,
+            // The archive's plan stands: none cheaper (or none found within the budget).
+            _ => {}
         }
     }
     report.archive_size = report.archive.len();

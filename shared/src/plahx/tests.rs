@@ -454,3 +454,79 @@ fn search_conflicts_blame_the_deleting_action() {
     // Only expanded actions are blamed.
     assert!(search_conflicts(&g, &subspace, &[]).is_empty());
 }
+
+#[test]
+fn polishing_never_returns_a_longer_plan() {
+    // Hanoi with 4 discs: concurrent local searches in narrow subspaces archive long plans.
+    let d = "(define (domain hanoi) (:predicates (clear ?x) (on ?x ?y) (smaller ?x ?y))
+      (:action move :parameters (?disc ?from ?to)
+        :precondition (and (smaller ?to ?disc) (on ?disc ?from) (clear ?disc) (clear ?to))
+        :effect (and (clear ?from) (on ?disc ?to) (not (on ?disc ?from)) (not (clear ?to)))))";
+    let pegs = ["p1", "p2", "p3"];
+    let discs = ["d1", "d2", "d3", "d4"];
+    let mut init: Vec<String> = vec![
+        "(clear p2)".into(),
+        "(clear p3)".into(),
+        "(clear d1)".into(),
+    ];
+    for (i, a) in discs.iter().enumerate() {
+        for p in pegs {
+            init.push(format!("(smaller {p} {a})"));
+        }
+        for b in &discs[i + 1..] {
+            init.push(format!("(smaller {b} {a})"));
+        }
+        init.push(format!("(on {a} {})", discs.get(i + 1).unwrap_or(&"p1")));
+    }
+    let goal: Vec<String> = (0..4)
+        .map(|i| format!("(on {} {})", discs[i], discs.get(i + 1).unwrap_or(&"p3")))
+        .collect();
+    let p = format!(
+        "(define (problem h4) (:domain hanoi) (:objects p1 p2 p3 d1 d2 d3 d4) (:init {}) (:goal (and {})))",
+        init.join(" "),
+        goal.join(" ")
+    );
+    let (lifted, g) = task(d, &p);
+    let optimal = solve(
+        &lifted,
+        Algorithm::Astar,
+        HeuristicKind::Lmcut,
+        &SearchOptions::default(),
+    )
+    .length as u32;
+    assert_eq!(optimal, 15);
+    let mut improved = 0;
+    for seed in 0..6 {
+        let pure = run(
+            &g,
+            &PlahxConfig {
+                seed,
+                polish_expansions: 0,
+                ..PlahxConfig::default()
+            },
+            &RunLimits::default(),
+        )
+        .unwrap();
+        let polished = run(
+            &g,
+            &PlahxConfig {
+                seed,
+                ..PlahxConfig::default()
+            },
+            &RunLimits::default(),
+        )
+        .unwrap();
+        let (a, b) = (pure.cost.unwrap(), polished.cost.unwrap());
+        assert!(
+            b <= a && b >= optimal,
+            "seed {seed}: pure {a}, polished {b}"
+        );
+        assert_eq!(pure.polish_expansions, 0);
+        if b < a {
+            improved += 1;
+            assert_eq!(polished.source, Some(PlanSource::Polish));
+        }
+    }
+    // Not an assertion on how often the population falls short, only that it can be seen.
+    eprintln!("polishing improved {improved} of 6 runs");
+}

@@ -73,7 +73,7 @@ struct Run {
     search_s: Option<f64>,
     expanded: Option<u64>,
     valid: Option<bool>,
-    /// PLAHX only: `population` or `fallback`.
+    /// PLAHX only: `population`, `fallback` or `polish`.
     source: Option<String>,
 }
 
@@ -234,6 +234,7 @@ fn ours(planner: &str, inst: &Instance, a: &PlannersArgs) -> Run {
         .map(|s| match s {
             PlanSource::Population { .. } => "population".to_string(),
             PlanSource::Fallback => "fallback".to_string(),
+            PlanSource::Polish => "polish".to_string(),
         });
     run
 }

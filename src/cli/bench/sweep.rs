@@ -1,8 +1,8 @@
 //! `plahx bench sweep`: the sensitivity analysis of the paper's Figures 3–4 — success rate
 //! and CPU time of the population search over a grid of N_pop × l_max.
 //!
-//! By default the fallback is off, so success measures the pure method (with the fallback
-//! every solvable task succeeds). Each run is single-threaded; runs execute in parallel and
+//! By default the fallback and the polishing search are off, so success and time measure the
+//! pure method (with the fallback every solvable task succeeds). Each run is single-threaded; runs execute in parallel and
 //! each is timed by its own thread's CPU clock, so the numbers do not depend on `--jobs`.
 
 use super::baselines::thread_cpu_seconds;
@@ -38,7 +38,8 @@ pub struct SweepArgs {
     /// CPU-independent wall-clock limit of one run, in seconds.
     #[arg(long, default_value_t = 60.0)]
     time_limit: f64,
-    /// Keep the full-space fallback on (success is then about the whole planner).
+    /// Keep the full-space fallback and polishing on (success is then about the whole
+    /// planner).
     #[arg(long)]
     fallback: bool,
     /// Switch the conflict recorder off (the ablation).
@@ -160,6 +161,12 @@ pub fn run(a: SweepArgs) -> Exit {
                     max_subspace: SubspaceLimit::Fixed(l),
                     seed: a.seed,
                     fallback: a.fallback,
+                    // The pure method returns the population's plan unpolished.
+                    polish_expansions: if a.fallback {
+                        PlahxConfig::default().polish_expansions
+                    } else {
+                        0
+                    },
                     islands: 1,
                     conflicts: if a.no_conflicts {
                         ConflictMode::Off
