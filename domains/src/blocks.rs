@@ -13,7 +13,7 @@
 //! optional sentence on the arm) around the paper's, and the content varies freely: number of
 //! blocks, colour, names, initial towers.
 
-use crate::text::{natural_cmp, pddl_name, split, Phrase};
+use crate::text::{natural_cmp, pddl_name, sort_literals, split, Phrase};
 use crate::{Scene as SceneTrait, TaskText};
 use plahx_core::abstraction::{Abstraction, Literal, TypedObject};
 use plahx_core::pddl::{Diagnostic, SourceFile, Span};
@@ -82,7 +82,11 @@ impl SceneTrait for Scene {
             ));
         }
         init.push(Literal::atom("handempty", &[]));
-        z.init = sort_literals(init);
+        z.init = init;
+        sort_literals(
+            &mut z.init,
+            &["on", "ontable", "clear", "holding", "handempty"],
+        );
         z.goal = self
             .targets
             .windows(2)
@@ -146,26 +150,6 @@ impl SceneTrait for Scene {
             init: sentences.join(" "),
         }
     }
-}
-
-/// Sorts initial atoms into the canonical order: by predicate in domain order, then arguments.
-fn sort_literals(mut v: Vec<Literal>) -> Vec<Literal> {
-    let rank = |p: &str| {
-        ["on", "ontable", "clear", "holding", "handempty"]
-            .iter()
-            .position(|x| *x == p)
-    };
-    v.sort_by(|a, b| {
-        rank(&a.predicate).cmp(&rank(&b.predicate)).then_with(|| {
-            a.args
-                .iter()
-                .zip(&b.args)
-                .map(|(x, y)| natural_cmp(x, y))
-                .find(|o| o.is_ne())
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })
-    });
-    v
 }
 
 /// What a position sentence says.

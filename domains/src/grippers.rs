@@ -20,7 +20,7 @@
 //!   most doors (in three-room episodes the key in the agent's room opens the door to the room
 //!   holding the second key, which opens the door to the goal).
 
-use crate::text::{capitalize, natural_cmp, pddl_name, split, Phrase};
+use crate::text::{capitalize, natural_cmp, pddl_name, sort_literals, split, Phrase};
 use crate::{MappedStep, Scene as SceneTrait, TaskText};
 use plahx_core::abstraction::{Abstraction, Literal, TypedObject};
 use plahx_core::pddl::{Diagnostic, SourceFile, Span};
@@ -273,20 +273,6 @@ pub fn infer_door_colours(scene: &mut Scene) -> Result<(), String> {
         scene.doors[d].colour = colouring[j].clone();
     }
     Ok(())
-}
-
-fn sort_literals(v: &mut [Literal], order: &[&str]) {
-    let rank = |p: &str| order.iter().position(|x| *x == p);
-    v.sort_by(|a, b| {
-        rank(&a.predicate).cmp(&rank(&b.predicate)).then_with(|| {
-            a.args
-                .iter()
-                .zip(&b.args)
-                .map(|(x, y)| natural_cmp(x, y))
-                .find(|o| o.is_ne())
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })
-    });
 }
 
 impl SceneTrait for Scene {

@@ -9,7 +9,7 @@
 //! so a step maps to `put` (from the table) or `move` (from the bowl the block is in, possibly
 //! the same bowl).
 
-use crate::text::{capitalize, natural_cmp, pddl_name, split, Phrase};
+use crate::text::{capitalize, natural_cmp, pddl_name, sort_literals, split, Phrase};
 use crate::{MappedStep, Scene as SceneTrait, TaskText};
 use plahx_core::abstraction::{Abstraction, Literal, TypedObject};
 use plahx_core::pddl::{Diagnostic, SourceFile, Span};
@@ -67,20 +67,8 @@ pub struct Scene {
     pub goal: (String, String),
 }
 
-fn sort_literals(v: &mut [Literal]) {
-    let order = ["on-table", "in", "in-colour", "bowl-colour"];
-    let rank = |p: &str| order.iter().position(|x| *x == p);
-    v.sort_by(|a, b| {
-        rank(&a.predicate).cmp(&rank(&b.predicate)).then_with(|| {
-            a.args
-                .iter()
-                .zip(&b.args)
-                .map(|(x, y)| natural_cmp(x, y))
-                .find(|o| o.is_ne())
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })
-    });
-}
+/// The canonical order of Z's literals.
+const ORDER: &[&str] = &["on-table", "in", "in-colour", "bowl-colour"];
 
 impl SceneTrait for Scene {
     fn abstraction(&self) -> Abstraction {
@@ -122,7 +110,7 @@ impl SceneTrait for Scene {
                 )),
             }
         }
-        sort_literals(&mut init);
+        sort_literals(&mut init, ORDER);
         z.init = init;
         let mut goal: Vec<Literal> = self
             .things
@@ -130,7 +118,7 @@ impl SceneTrait for Scene {
             .filter(|t| t.kind == Kind::Block && t.colour == self.goal.0)
             .map(|t| Literal::atom("in-colour", &[&t.name(), &pddl_name(&self.goal.1)]))
             .collect();
-        sort_literals(&mut goal);
+        sort_literals(&mut goal, ORDER);
         z.goal = goal;
         z
     }

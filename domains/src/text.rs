@@ -319,3 +319,27 @@ pub mod colours {
         "gray", "orange", "olive", "purple", "teal", "azure", "violet", "rose", "black", "white",
     ];
 }
+
+/// Sorts literals into a canonical order: by predicate as listed in `order` (others last),
+/// then by arguments in natural order, so Z texts of equal tasks are equal.
+///
+/// ```
+/// use plahx_core::abstraction::Literal;
+/// let mut v = vec![Literal::atom("clear", &["b10"]), Literal::atom("on", &["b2", "b1"]), Literal::atom("clear", &["b9"])];
+/// plahx_domains::text::sort_literals(&mut v, &["on", "clear"]);
+/// let names: Vec<String> = v.iter().map(|l| l.to_string()).collect();
+/// assert_eq!(names, ["(on b2 b1)", "(clear b9)", "(clear b10)"]);
+/// ```
+pub fn sort_literals(v: &mut [plahx_core::abstraction::Literal], order: &[&str]) {
+    let rank = |p: &str| order.iter().position(|x| *x == p).unwrap_or(order.len());
+    v.sort_by(|a, b| {
+        rank(&a.predicate).cmp(&rank(&b.predicate)).then_with(|| {
+            a.args
+                .iter()
+                .zip(&b.args)
+                .map(|(x, y)| natural_cmp(x, y))
+                .find(|o| o.is_ne())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+    });
+}
