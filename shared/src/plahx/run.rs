@@ -15,7 +15,9 @@ use super::island::Island;
 use super::local::{local_search, Fitness, LocalResult};
 use crate::ground::GroundTask;
 use crate::heuristic::{FfHeuristic, Heuristic, LmCut};
-use crate::search::{astar, Limits, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
+use crate::search::{
+    astar, Limits, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask, SharedBound,
+};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
@@ -132,6 +134,59 @@ pub struct PlahxReport {
     pub lower_bound: Option<u32>,
     pub cpu_seconds: f64,
     pub seconds: f64,
+}
+
+/// A* + hFF over every action, as the fallback and the polishing search run it.
+struct FullSearch<'a> {
+    task: &'a GroundTask,
+    deadline: Option<Instant>,
+    cancel: &'a Arc<AtomicBool>,
+    started: Instant,
+}
+
+impl FullSearch<'_> {
+    /// Runs under an optional cost bound and expansion budget; a plan found is archived with
+    /// `source` and recorded in f_global.
+    fn run(
+        &self,
+        bound: Option<u32>,
+        expansions: Option<u64>,
+        source: PlanSource,
+        report: &mut PlahxReport,
+    ) -> SearchResult {
+        let view = SearchTask::new(self.task);
+        let mut h = FfHeuristic::new(&view);
+        let options = SearchOptions {
+            limits: Limits {
+                time: self
+                    .deadline
+                    .map(|d| d.saturating_duration_since(Instant::now())),
+                expansions,
+                ..Default::default()
+            },
+            bound: bound.map(SharedBound::new),
+            cancel: Some(self.cancel.clone()),
+            ..SearchOptions::default()
+        };
+        let r = astar(&view, &mut h, &options);
+        report.generated += r.stats.generated;
+        report.evaluated += r.stats.evaluated;
+        if let Outcome::Solved { plan, cost } = &r.outcome {
+            let seconds = self.started.elapsed().as_secs_f64();
+            report.f_global.push(BoundPoint {
+                seconds,
+                generation: report.generations as u32,
+                value: *cost,
+            });
+            report.archive.push(ArchivedPlan {
+                plan: plan.clone(),
+                cost: *cost,
+                source,
+                seconds,
+            });
+        }
+        r
+    }
 }
 
 /// User + system CPU seconds of this process.
@@ -457,42 +512,21 @@ pub fn run(
         report.stop_reason,
         StopReason::Generations | StopReason::Effort
     );
+    let full_search = FullSearch {
+        task,
+        deadline,
+        cancel: &external_cancel,
+        started,
+    };
     if report.archive.is_empty() && config.fallback && may_fall_back && task.unsolvable.is_none() {
         report.fallback_used = true;
-        let view = SearchTask::new(task);
-        let mut h = FfHeuristic::new(&view);
-        let options = SearchOptions {
-            limits: Limits {
-                time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
-                ..Default::default()
-            },
-            bound: None,
-            cancel: Some(external_cancel.clone()),
-            preferred_operators: false,
-            record_expanded_ops: false,
-        };
-        let r = astar(&view, &mut h, &options);
+        let r = full_search.run(None, None, PlanSource::Fallback, &mut report);
         report.fallback_expansions = r.stats.expanded;
-        report.generated += r.stats.generated;
-        report.evaluated += r.stats.evaluated;
         match r.outcome {
-            Outcome::Solved { plan, cost } => {
-                report.f_global.push(BoundPoint {
-                    seconds: started.elapsed().as_secs_f64(),
-                    generation: report.generations as u32,
-                    value: cost,
-                });
-                report.archive.push(ArchivedPlan {
-                    plan,
-                    cost,
-                    source: PlanSource::Fallback,
-                    seconds: started.elapsed().as_secs_f64(),
-                });
-            }
             Outcome::Limit(_) => report.stop_reason = StopReason::TimeLimit,
             Outcome::Cancelled => report.stop_reason = StopReason::Cancelled,
             Outcome::Exhausted => report.proved_unsolvable = true,
-            Outcome::BoundExhausted => {}
+            Outcome::Solved { .. } | Outcome::BoundExhausted => {}
         }
     }
     // Polish: one full-space A* that may only return a plan cheaper than the best archived
@@ -507,40 +541,16 @@ pub fn run(
         best_cost,
         config.polish_expansions > 0 && polishable && !proven,
     ) {
-        let view = SearchTask::new(task);
-        let mut h = FfHeuristic::new(&view);
-        let options = SearchOptions {
-            limits: Limits {
-                time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
-                expansions: Some(config.polish_expansions),
-                ..Default::default()
-            },
-            bound: Some(SharedBound::new(best)),
-            cancel: Some(external_cancel.clone()),
-            ..SearchOptions::default()
-        };
-        let r = astar(&view, &mut h, &options);
+        let r = full_search.run(
+            Some(best),
+            Some(config.polish_expansions),
+            PlanSource::Polish,
+            &mut report,
+        );
         report.polish_expansions = r.stats.expanded;
-        report.generated += r.stats.generated;
-        report.evaluated += r.stats.evaluated;
-        match r.outcome {
-            Outcome::Solved { plan, cost } => {
-                let seconds = started.elapsed().as_secs_f64();
-                report.f_global.push(BoundPoint {
-                    seconds,
-                    generation: report.generations as u32,
-                    value: cost,
-                });
-                report.archive.push(ArchivedPlan {
-                    plan,
-                    cost,
-                    source: PlanSource::Polish,
-                    seconds,
-                });
-            }
-            Outcome::Cancelled => report.stop_reason = StopReason::Cancelled,
-            // The archive's plan stands: none cheaper (or none found within the budget).
-            _ => {}
+        // Otherwise the archive's plan stands: none cheaper, or none within the budget.
+        if r.outcome == Outcome::Cancelled {
+            report.stop_reason = StopReason::Cancelled;
         }
     }
     report.archive_size = report.archive.len();
