@@ -21,3 +21,6 @@ pub mod plan;
 pub mod planner;
 pub mod search;
 pub mod validate;
+
+#[cfg(test)]
+mod test_fixtures;

@@ -6,24 +6,7 @@ use crate::ground::ground;
 use crate::pddl::{parse_task, SourceFile};
 use crate::planner::{solve, Algorithm};
 use crate::search::{registry::pack, SearchOptions, SearchTask};
-
-const LOGISTICS: &str = "(define (domain post) (:requirements :strips :typing)
-  (:types place parcel van)
-  (:predicates (at ?v - van ?p - place) (road ?a ?b - place) (in ?x - parcel ?v - van) (lies ?x - parcel ?p - place))
-  (:action drive :parameters (?v - van ?a ?b - place) :precondition (and (at ?v ?a) (road ?a ?b))
-     :effect (and (at ?v ?b) (not (at ?v ?a))))
-  (:action load :parameters (?x - parcel ?v - van ?p - place) :precondition (and (at ?v ?p) (lies ?x ?p))
-     :effect (and (in ?x ?v) (not (lies ?x ?p))))
-  (:action unload :parameters (?x - parcel ?v - van ?p - place) :precondition (and (at ?v ?p) (in ?x ?v))
-     :effect (and (lies ?x ?p) (not (in ?x ?v)))))";
-
-fn problem(goal: &str) -> String {
-    format!(
-        "(define (problem p) (:domain post) (:objects a b c d - place x y - parcel v - van)
-          (:init (at v a) (road a b) (road b a) (road b c) (road c b) (road c d) (road d c) (lies x a) (lies y c))
-          (:goal (and {goal})))"
-    )
-}
+use crate::test_fixtures::{logistics_problem as problem, LOGISTICS};
 
 fn evaluate_all(goal: &str) -> Vec<(HeuristicKind, Option<u32>)> {
     let (lifted, _) = parse_task(

@@ -202,22 +202,11 @@ fn tiny_instance_optimal_plan_survives_bound_pruning() {
 
 #[test]
 fn every_returned_plan_passes_the_lifted_validator() {
-    let logistics = "(define (domain post) (:requirements :strips :typing)
-      (:types place parcel van)
-      (:predicates (at ?v - van ?p - place) (road ?a ?b - place) (in ?x - parcel ?v - van) (lies ?x - parcel ?p - place))
-      (:action drive :parameters (?v - van ?a ?b - place) :precondition (and (at ?v ?a) (road ?a ?b))
-         :effect (and (at ?v ?b) (not (at ?v ?a))))
-      (:action load :parameters (?x - parcel ?v - van ?p - place) :precondition (and (at ?v ?p) (lies ?x ?p))
-         :effect (and (in ?x ?v) (not (lies ?x ?p))))
-      (:action unload :parameters (?x - parcel ?v - van ?p - place) :precondition (and (at ?v ?p) (in ?x ?v))
-         :effect (and (lies ?x ?p) (not (in ?x ?v)))))";
-    let post = "(define (problem p) (:domain post) (:objects a b c d - place x y - parcel v - van)
-      (:init (at v a) (road a b) (road b a) (road b c) (road c b) (road c d) (road d c) (lies x a) (lies y c))
-      (:goal (and (lies x d) (lies y a))))";
+    let post = crate::test_fixtures::logistics_problem("(lies x d) (lies y a)");
     let cases = [
         (BLOCKS.to_string(), blocks_problem(3)),
         (BLOCKS.to_string(), blocks_problem(5)),
-        (logistics.to_string(), post.to_string()),
+        (crate::test_fixtures::LOGISTICS.to_string(), post),
     ];
     for (d, p) in &cases {
         let (lifted, g) = task(d, p);
