@@ -2,7 +2,11 @@
 
 mod bench;
 mod ground;
+mod llm;
+mod model;
 mod plan;
+mod solve;
+mod translate;
 mod validate;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +25,9 @@ pub enum Exit {
     Failure = 1,
     /// Bad input: unreadable or malformed PDDL or plan, bad flags.
     InputError = 2,
+    /// `solve`/`translate`: the model's translation failed (syntax or semantic error, context
+    /// overflow); the class is printed.
+    TranslationFailed = 3,
     /// The task is proved unsolvable.
     Unsolvable = 10,
     /// An incomplete configuration stopped without a plan and without a proof.
@@ -40,6 +47,7 @@ Exit codes:
     0    solved: a plan was found and passed the validator (validate: plan valid)
     1    validate: plan invalid; otherwise an internal error
     2    input error: unreadable or malformed PDDL or plan file, bad arguments
+    3    solve/translate: the translation failed (syntax error, context overflow, …)
    10    proved unsolvable
    12    no plan found by an incomplete configuration (nothing proved)
    21    expansion limit reached
@@ -51,7 +59,7 @@ Exit codes:
 #[command(
     name = "plahx",
     version,
-    about = "PLAHX: validated plans from PDDL tasks (and, later, from plain-language tasks)",
+    about = "PLAHX: validated plans from PDDL tasks and from tasks in plain language",
     after_help = EXIT_CODES_HELP
 )]
 pub struct Cli {
@@ -84,6 +92,13 @@ enum Command {
     Validate(validate::ValidateArgs),
     /// Ground a task and report its size (|A| ground actions, |F| facts).
     Ground(ground::GroundArgs),
+    /// Plan a task given in words: translate it to Z with a language model, then plan,
+    /// validate and print the plan.
+    Solve(Box<solve::SolveArgs>),
+    /// Translate a task given in words to its abstraction Z and check it (no planning).
+    Translate(Box<translate::TranslateArgs>),
+    /// The language models: fetch the default GGUF, show where it is, list cached models.
+    Model(model::ModelArgs),
     /// Benchmarks: generate and import task sets, compare against reference planners.
     Bench(bench::BenchArgs),
 }
@@ -93,6 +108,9 @@ pub fn run(cli: Cli) -> Exit {
         Command::Plan(a) => plan::run(*a),
         Command::Validate(a) => validate::run(a),
         Command::Ground(a) => ground::run(a),
+        Command::Solve(a) => solve::run(*a),
+        Command::Translate(a) => translate::run(*a),
+        Command::Model(a) => model::run(a),
         Command::Bench(a) => bench::run(a),
     }
 }

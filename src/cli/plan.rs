@@ -67,10 +67,10 @@ pub struct PlanArgs {
 /// overrides the `--config` file, which overrides the paper's defaults.
 #[derive(Args, Debug, Default)]
 #[command(next_help_heading = "PLAHX (--planner plahx)")]
-struct PlahxFlags {
+pub(crate) struct PlahxFlags {
     /// TOML file with any of the keys below (snake_case), e.g. `population = 6`.
     #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
+    pub(crate) config: Option<PathBuf>,
     /// N_pop: population size [paper: 20].
     #[arg(long, value_name = "N")]
     pop: Option<usize>,
@@ -142,12 +142,15 @@ struct PlahxFlags {
 }
 
 impl PlahxFlags {
-    fn config(&self) -> Result<PlahxConfig, String> {
+    pub(crate) fn config(&self) -> Result<PlahxConfig, String> {
         let mut c = match &self.config {
             Some(path) => {
                 let text = std::fs::read_to_string(path)
                     .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-                PlahxConfig::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))?
+                // The file may also hold the translation stage's keys (`plahx solve`).
+                let (plan, _) = super::llm::split_config(&text)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                PlahxConfig::from_toml(&plan).map_err(|e| format!("{}: {e}", path.display()))?
             }
             None => PlahxConfig::default(),
         };

@@ -7,6 +7,7 @@ mod import;
 mod planners;
 mod svg;
 mod sweep;
+mod translate;
 
 use super::Exit;
 use clap::{Args, Subcommand};
@@ -31,6 +32,9 @@ enum BenchCommand {
     Planners(planners::PlannersArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
+    /// The translation stage: PLAHX and the LLM baselines (LLM-P-FD, LLM-P-FF, ISR-LLM) on
+    /// generated benchmarks with any backend (the paper's Tables 1–2 and Fig. 2).
+    Translate(Box<translate::TranslateBenchArgs>),
 }
 
 pub fn run(a: BenchArgs) -> Exit {
@@ -40,5 +44,6 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::Compare(a) => compare::run(a),
         BenchCommand::Sweep(a) => sweep::run(a),
         BenchCommand::Planners(a) => planners::run(a),
+        BenchCommand::Translate(a) => translate::run(*a),
     }
 }

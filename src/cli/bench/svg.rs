@@ -184,3 +184,76 @@ pub fn render(panels: &[Panel]) -> String {
     out.push_str("</svg>\n");
     out
 }
+
+/// One horizontal bar of a stacked-bar chart: shares (summing to at most 1) per category.
+pub struct Bar {
+    pub label: String,
+    pub parts: Vec<f64>,
+}
+
+/// A horizontal stacked-bar chart (the paper's Fig. 2 layout): one bar per label, one colour
+/// per category, with a legend.
+pub fn stacked_bars(title: &str, categories: &[String], bars: &[Bar]) -> String {
+    const LABEL_W: f64 = 230.0;
+    const BAR_W: f64 = 420.0;
+    const ROW: f64 = 18.0;
+    let width = LABEL_W + BAR_W + 30.0;
+    let height = 60.0 + ROW * bars.len() as f64 + 20.0 * categories.len().div_ceil(3) as f64;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif">"#
+    );
+    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(
+        out,
+        r#"<text x="{}" y="20" font-size="14" text-anchor="middle">{}</text>"#,
+        width / 2.0,
+        esc(title)
+    );
+    for (i, b) in bars.iter().enumerate() {
+        let y = 35.0 + ROW * i as f64;
+        let _ = writeln!(
+            out,
+            r#"<text x="{}" y="{}" font-size="11" text-anchor="end">{}</text>"#,
+            LABEL_W - 6.0,
+            y + 12.0,
+            esc(&b.label)
+        );
+        let mut x = LABEL_W;
+        for (k, &p) in b.parts.iter().enumerate() {
+            let w = p.clamp(0.0, 1.0) * BAR_W;
+            if w > 0.0 {
+                let _ = writeln!(
+                    out,
+                    r#"<rect x="{x:.1}" y="{y:.1}" width="{w:.1}" height="{}" fill="{}"/>"#,
+                    ROW - 3.0,
+                    COLOURS[k % COLOURS.len()]
+                );
+            }
+            x += w;
+        }
+        let _ = writeln!(
+            out,
+            r##"<rect x="{LABEL_W}" y="{y:.1}" width="{BAR_W}" height="{}" fill="none" stroke="#999"/>"##,
+            ROW - 3.0
+        );
+    }
+    let ly = 45.0 + ROW * bars.len() as f64;
+    for (k, c) in categories.iter().enumerate() {
+        let (col, row) = (k % 3, k / 3);
+        let x = LABEL_W + 140.0 * col as f64;
+        let y = ly + 20.0 * row as f64;
+        let _ = writeln!(
+            out,
+            r#"<rect x="{x}" y="{}" width="10" height="10" fill="{}"/><text x="{}" y="{}" font-size="11">{}</text>"#,
+            y - 9.0,
+            COLOURS[k % COLOURS.len()],
+            x + 14.0,
+            y,
+            esc(c)
+        );
+    }
+    out.push_str("</svg>\n");
+    out
+}

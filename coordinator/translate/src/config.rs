@@ -1,0 +1,184 @@
+//! The translation stage's settings: one [`TranslateConfig`], readable from TOML (the same keys
+//! as the command-line flags, in snake_case) and overridable field by field.
+//!
+//! The paper fixes temperature 0, ℓ_max = 5000 and k = 6 (its Table 5 and Appendix B); those
+//! are the defaults. Everything else (backend, grammar, repair, cache, prefix reuse) is this
+//! implementation's, each switchable so that it can be measured on and off.
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Which language model answers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendKind {
+    /// llama.cpp in-process on a GGUF file (default: SmolLM2-135M-Instruct).
+    #[default]
+    Embedded,
+    /// Any OpenAI-compatible chat-completions server.
+    Openai,
+    /// The benchmark's ground truth (or the benchmark's own reader of its phrasing).
+    Oracle,
+}
+
+impl std::str::FromStr for BackendKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "embedded" => Ok(BackendKind::Embedded),
+            "openai" => Ok(BackendKind::Openai),
+            "oracle" => Ok(BackendKind::Oracle),
+            _ => Err(format!(
+                "unknown backend `{s}` (expected embedded, openai or oracle)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for BackendKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            BackendKind::Embedded => "embedded",
+            BackendKind::Openai => "openai",
+            BackendKind::Oracle => "oracle",
+        })
+    }
+}
+
+/// Every setting of the translation stage.
+///
+/// ```
+/// use plahx_translate::{BackendKind, TranslateConfig};
+/// let c = TranslateConfig::from_toml("llm = \"oracle\"\nshots = 3\ncontext = 8000\n").unwrap();
+/// assert_eq!((c.llm, c.shots, c.context), (BackendKind::Oracle, 3, 8000));
+/// assert_eq!(c.temperature, 0.0);
+/// assert!(TranslateConfig::from_toml("shots = -1").is_err());
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TranslateConfig {
+    /// The backend (`--llm`).
+    pub llm: BackendKind,
+    /// embedded: the GGUF file (`--model-path`; default: the fetched SmolLM2-135M-Instruct).
+    pub model_path: Option<PathBuf>,
+    /// openai: the server's base URL, up to and including `/v1` (`--llm-url`).
+    pub llm_url: Option<String>,
+    /// openai: the model name sent with each request (`--model`).
+    pub model: Option<String>,
+    /// openai: the environment variable holding the API key (`--api-key-env`); the key itself
+    /// is never stored, printed or logged.
+    pub api_key_env: Option<String>,
+    /// Wall-clock cap of one completion in seconds (`--llm-timeout`), embedded included.
+    pub llm_timeout: f64,
+    /// openai: retries on 429 and 5xx, with exponential backoff.
+    pub retries: u32,
+    /// k, the number of demonstrations (`--shots`) [paper: 6].
+    pub shots: usize,
+    /// Sampling temperature (`--temperature`) [paper: 0].
+    pub temperature: f32,
+    /// ℓ_max, the context budget t(𝒫) + t(C(𝒫)) in tokens (`--context`) [paper: 5000].
+    pub context: usize,
+    /// Token cap of one completion (`--max-tokens`); the context budget may cut it shorter.
+    pub max_tokens: usize,
+    /// Grammar-constrained decoding from a GBNF generated from the domain (`--no-grammar`).
+    pub grammar: bool,
+    /// R: rounds in which checker or planner errors go back to the model (`--repair`).
+    pub repair: usize,
+    /// The completion cache (`--no-cache`).
+    pub cache: bool,
+    /// Where the cache lives (default: the user's cache directory).
+    pub cache_path: Option<PathBuf>,
+    /// embedded: keep the KV cache of the shared prompt prefix between requests
+    /// (`--no-prefix-reuse`).
+    pub prefix_reuse: bool,
+    /// Let Z omit facts the domain's invariants determine and complete them mechanically.
+    /// Pending on the invariant analysis in `plahx-core`; refused when set.
+    pub complete_facts: bool,
+    /// embedded: threads (0 = all cores).
+    pub threads: usize,
+    /// Sampling seed (only matters at temperature > 0).
+    pub seed: u32,
+}
+
+impl Default for TranslateConfig {
+    fn default() -> Self {
+        TranslateConfig {
+            llm: BackendKind::Embedded,
+            model_path: None,
+            llm_url: None,
+            model: None,
+            api_key_env: None,
+            llm_timeout: 120.0,
+            retries: 3,
+            shots: 6,
+            temperature: 0.0,
+            context: 5000,
+            max_tokens: 512,
+            grammar: true,
+            repair: 0,
+            cache: true,
+            cache_path: None,
+            prefix_reuse: true,
+            complete_facts: false,
+            threads: 0,
+            seed: 0,
+        }
+    }
+}
+
+impl TranslateConfig {
+    /// Reads a TOML table of these keys; unknown keys are errors.
+    pub fn from_toml(text: &str) -> Result<TranslateConfig, String> {
+        let c: TranslateConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+        c.check()?;
+        Ok(c)
+    }
+
+    /// Rejects settings no run can use, naming the field.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.llm_timeout.is_finite() && self.llm_timeout > 0.0) {
+            return Err(format!(
+                "llm_timeout must be a positive number of seconds, not {}",
+                self.llm_timeout
+            ));
+        }
+        if !(self.temperature.is_finite() && (0.0..=2.0).contains(&self.temperature)) {
+            return Err(format!(
+                "temperature must lie in [0, 2], not {}",
+                self.temperature
+            ));
+        }
+        if self.context < 64 {
+            return Err(format!(
+                "context (ℓ_max) must be at least 64 tokens, not {}",
+                self.context
+            ));
+        }
+        if self.max_tokens == 0 {
+            return Err("max_tokens must be at least 1".into());
+        }
+        if self.shots > 32 {
+            return Err(format!("shots must be at most 32, not {}", self.shots));
+        }
+        if self.repair > 10 {
+            return Err(format!(
+                "repair must be at most 10 rounds, not {}",
+                self.repair
+            ));
+        }
+        if self.complete_facts {
+            return Err(
+                "complete_facts is pending on the invariant (mutex group) analysis of plahx-core \
+                 and cannot be switched on yet"
+                    .into(),
+            );
+        }
+        if self.llm == BackendKind::Openai && self.llm_url.is_none() {
+            return Err(
+                "the openai backend needs llm_url (--llm-url), e.g. http://127.0.0.1:8080/v1"
+                    .into(),
+            );
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,140 @@
+#![cfg(feature = "embedded")]
+//! The embedded backend on the real SmolLM2-135M GGUF (fetched by `.ci/run` with
+//! `plahx model fetch`). Few, short prompts: one shot, small token caps. Skips with a printed
+//! reason when the model file is absent.
+
+use plahx_domains::Domain;
+use plahx_translate::backend::FinishReason;
+use plahx_translate::demos::train_split;
+use plahx_translate::{
+    models, BackendKind, OutcomeClass, TargetDomain, TranslateConfig, TranslateRequest, Translator,
+};
+use std::sync::OnceLock;
+
+fn model() -> Option<std::path::PathBuf> {
+    let p = std::env::var_os("PLAHX_TEST_MODEL")
+        .map(Into::into)
+        .unwrap_or_else(models::default_model_path);
+    if p.is_file() {
+        Some(p)
+    } else {
+        eprintln!(
+            "skipped: no model at {} (run `plahx model fetch`)",
+            p.display()
+        );
+        None
+    }
+}
+
+/// One translator for the whole file: loading the model is the slow part.
+fn translator() -> Option<&'static Translator> {
+    static T: OnceLock<Option<Translator>> = OnceLock::new();
+    T.get_or_init(|| {
+        let path = model()?;
+        Some(
+            Translator::new(TranslateConfig {
+                llm: BackendKind::Embedded,
+                model_path: Some(path),
+                cache: false,
+                shots: 1,
+                max_tokens: 48,
+                context: 2048,
+                ..TranslateConfig::default()
+            })
+            .unwrap(),
+        )
+    })
+    .as_ref()
+}
+
+const TASK: &str = "[Goal] Stack 2 red blocks.\n[Initial State] I have 2 red blocks (b1, b2). Block b1 is on the table. Block b2 is on the table.";
+
+fn run(t: &Translator, grammar: bool) -> plahx_translate::Translation {
+    let d = TargetDomain::builtin(Domain::Blocks);
+    let shots = train_split(&d, 1, &Default::default()).unwrap();
+    t.translate_with(TranslateRequest {
+        domain: &d,
+        text: TASK,
+        demos: Some(&shots),
+        truth: None,
+        grammar: Some(grammar),
+        verifier: None,
+    })
+    .unwrap()
+}
+
+#[test]
+fn grammar_decoding_writes_the_z_layout_and_the_prefix_is_reused() {
+    let Some(t) = translator() else { return };
+    let a = run(t, true);
+    let first = &a.attempts[0];
+    assert!(first.prompt_tokens > 50, "{first:?}");
+    assert!(first.completion_tokens > 0 && first.completion_tokens <= 48);
+    // The grammar forces the layout from the first character.
+    assert!(
+        first.completion.starts_with("(:objects "),
+        "{:?}",
+        first.completion
+    );
+    if let Some(f) = &a.failure {
+        // Only what a context-free grammar cannot rule out, or the token cap.
+        assert_eq!(f.class, OutcomeClass::SyntaxError);
+        assert!(
+            f.message.contains("token cap")
+                || f.message.contains("object")
+                || f.message.contains("type"),
+            "{f}"
+        );
+    }
+    // Same demonstrations, same query: everything but the last token comes from the KV cache.
+    let b = run(t, true);
+    assert!(b.attempts[0].reused_prompt_tokens >= first.prompt_tokens - 1);
+    // Greedy decoding is deterministic.
+    assert_eq!(a.attempts[0].completion, b.attempts[0].completion);
+}
+
+#[test]
+fn the_context_budget_is_measured_with_the_models_tokenizer() {
+    let Some(path) = model() else { return };
+    // ℓ_max below the 6-shot prompt's length: overflow, classified, no generation.
+    let t = Translator::new(TranslateConfig {
+        llm: BackendKind::Embedded,
+        model_path: Some(path),
+        cache: false,
+        context: 300,
+        max_tokens: 16,
+        ..TranslateConfig::default()
+    })
+    .unwrap();
+    let tr = t
+        .translate(&TargetDomain::builtin(Domain::Blocks), TASK)
+        .unwrap();
+    let f = tr.failure.unwrap();
+    assert_eq!(f.class, OutcomeClass::ContextOverflow);
+    assert!(tr.attempts[0].prompt_tokens >= 300);
+    assert_eq!(tr.attempts[0].finish, None);
+}
+
+#[test]
+fn a_tiny_token_cap_truncates_into_a_syntax_error() {
+    let Some(path) = model() else { return };
+    let t = Translator::new(TranslateConfig {
+        llm: BackendKind::Embedded,
+        model_path: Some(path),
+        cache: false,
+        shots: 1,
+        max_tokens: 4,
+        context: 2048,
+        ..TranslateConfig::default()
+    })
+    .unwrap();
+    let tr = t
+        .translate(&TargetDomain::builtin(Domain::Blocks), TASK)
+        .unwrap();
+    let a = &tr.attempts[0];
+    assert_eq!(a.finish, Some(FinishReason::Length));
+    assert_eq!(a.completion_tokens, 4);
+    let f = tr.failure.unwrap();
+    assert_eq!(f.class, OutcomeClass::SyntaxError);
+    assert!(f.message.contains("token cap"), "{f}");
+}

@@ -1,0 +1,970 @@
+//! `plahx bench translate`: the paper's Tables 1–2 and Fig. 2 for PLAHX and its LLM baselines
+//! on generated benchmarks, with any backend.
+//!
+//! For each benchmark directory (one domain, `plahx bench generate` format) the first `--count`
+//! instances are evaluated; the demonstrations come from the train split with every evaluated
+//! Z excluded. Methods:
+//! - `plahx`: Z from k (u_i, z_i) shots, planned by PLAHX, once with the grammar and once
+//!   without (`--grammar on,off`); with `--repair R` the first round is the first-shot result
+//!   and the last the repaired one;
+//! - `llm-p-fd` / `llm-p-ff`: one LLM+P translation (the full problem file) planned by Fast
+//!   Downward lama-first, and by FD's lazy GBFS with hFF and preferred operators;
+//! - `isr-llm`: domain and problem with self-refinement, planned by FD lama-first, with the
+//!   domain-drift check.
+//!
+//! Every plan is judged by our validator on the ground-truth problem. Output in `--out`:
+//! `results.jsonl`, `table1_success.md`, `table2_tokens.md`, `fig2_outcomes.{md,svg}`,
+//! `tokens_vs_k.{md,svg}`, `speed.md`, and `README.md` with the command line.
+
+use super::baselines::{locate_fast_downward, run_fast_downward, FastDownward, FdConfig};
+use super::svg;
+use crate::cli::llm::LlmFlags;
+use crate::cli::Exit;
+use clap::Args;
+use plahx_core::abstraction::{self, Abstraction};
+use plahx_core::pddl::{LiftedTask, SourceFile};
+use plahx_core::plahx::RunLimits;
+use plahx_core::planner::Status;
+use plahx_translate::baselines::{self, drift};
+use plahx_translate::demos::{self, Demonstration};
+use plahx_translate::judge::classify_plan;
+use plahx_translate::prompt::abstraction_prompt;
+use plahx_translate::solve::{LocalPlanner, PlanStage};
+use plahx_translate::{
+    Attempt, BackendKind, Failure, OutcomeClass, TargetDomain, TranslateRequest, Translator,
+};
+use serde::Serialize;
+use serde_json::Value;
+use std::collections::{HashMap, HashSet};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+#[derive(Args, Debug)]
+pub struct TranslateBenchArgs {
+    /// Benchmark directories (`plahx bench generate` output), one domain each.
+    #[arg(long, num_args = 1.., required = true, value_name = "DIR")]
+    bench: Vec<PathBuf>,
+    /// Methods: plahx, llm-p-fd, llm-p-ff, isr-llm.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "plahx,llm-p-fd,llm-p-ff,isr-llm"
+    )]
+    methods: Vec<String>,
+    /// Instances per domain (the first N of each index).
+    #[arg(long, default_value_t = 50, value_name = "N")]
+    count: usize,
+    /// PLAHX with the grammar on, off, or both.
+    #[arg(long, value_delimiter = ',', default_value = "on,off")]
+    grammar: Vec<String>,
+    /// Instances per domain for the token count against k = 1…6 (prompts only, no model
+    /// answers; 0 = skip).
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    k_sweep: usize,
+    /// Blocks tasks timed without the completion cache, with prefix reuse on and off
+    /// (embedded; 0 = skip).
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    speed: usize,
+    /// PLAHX planner time limit per task in seconds.
+    #[arg(long, default_value_t = 30.0, value_name = "S")]
+    plan_time_limit: f64,
+    /// Fast Downward time limit per task in seconds.
+    #[arg(long, default_value_t = 60.0, value_name = "S")]
+    fd_timeout: f64,
+    /// Fast Downward's driver (fast-downward.py or an executable).
+    #[arg(long, value_name = "PATH")]
+    fast_downward: Option<PathBuf>,
+    /// The reference directory with tools/run-baselines (development fallback).
+    #[arg(long, value_name = "DIR")]
+    shared: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    #[command(flatten)]
+    llm: LlmFlags,
+}
+
+/// One evaluated instance.
+struct Instance {
+    id: String,
+    text: String,
+    z: Abstraction,
+    z_text: String,
+    problem: String,
+    optimal_plan: Vec<String>,
+    truth: LiftedTask,
+}
+
+/// One domain's benchmark.
+struct Bench {
+    domain: TargetDomain,
+    dir: PathBuf,
+    instances: Vec<Instance>,
+}
+
+/// One result line.
+#[derive(Clone, Debug, Serialize)]
+struct Record {
+    domain: String,
+    method: String,
+    id: String,
+    /// Class of the first round.
+    first_shot: OutcomeClass,
+    /// Class after repair / self-refinement (equal to first_shot without repair).
+    class: OutcomeClass,
+    rounds: usize,
+    prompt_tokens: usize,
+    total_tokens: usize,
+    completion_tokens: usize,
+    generation_seconds: f64,
+    prompt_seconds: f64,
+    reused_prompt_tokens: usize,
+    cached: bool,
+    seconds: f64,
+    message: Option<String>,
+    drift: Option<f64>,
+}
+
+fn read_index(dir: &Path, count: usize) -> Result<Bench, String> {
+    let index = dir.join("index.jsonl");
+    let text = std::fs::read_to_string(&index)
+        .map_err(|e| format!("cannot read {}: {e}", index.display()))?;
+    let domain_file = dir.join("domain.pddl");
+    let domain = TargetDomain::from_file(&domain_file).map_err(|e| e.to_string())?;
+    let mut instances = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        if instances.len() == count {
+            break;
+        }
+        let v: Value = serde_json::from_str(line)
+            .map_err(|e| format!("{}:{}: {e}", index.display(), n + 1))?;
+        let get = |k: &str| -> Result<String, String> {
+            let rel = v[k]
+                .as_str()
+                .ok_or_else(|| format!("{}:{}: no `{k}`", index.display(), n + 1))?;
+            std::fs::read_to_string(dir.join(rel))
+                .map_err(|e| format!("cannot read {}: {e}", dir.join(rel).display()))
+        };
+        let problem = get("problem")?;
+        let src_d = SourceFile::new(domain_file.display().to_string(), domain.pddl.clone());
+        let src_p = SourceFile::new(format!("{}/problem.pddl", v["id"]), problem.clone());
+        let truth = plahx_core::pddl::parse_task(&src_d, &src_p)
+            .map_err(|d| d.to_string())?
+            .0;
+        let z_text = get("abstraction")?;
+        instances.push(Instance {
+            id: v["id"].as_str().unwrap_or("?").to_string(),
+            text: get("task_file")?.trim_end().to_string(),
+            z: Abstraction::from_task(&truth),
+            z_text,
+            problem,
+            optimal_plan: get("optimal_plan")?
+                .lines()
+                .map(str::trim)
+                .filter(|l| l.starts_with('('))
+                .map(str::to_string)
+                .collect(),
+            truth,
+        });
+    }
+    Ok(Bench {
+        domain,
+        dir: dir.to_path_buf(),
+        instances,
+    })
+}
+
+/// Plans checked Z texts with PLAHX, remembering results (the first-shot and repaired rounds
+/// often share a Z).
+struct PlahxJudge {
+    planner: LocalPlanner,
+    memo: HashMap<String, Option<Vec<String>>>,
+}
+
+impl PlahxJudge {
+    fn plan(&mut self, task: &LiftedTask) -> Option<Vec<String>> {
+        let key = Abstraction::from_task(task).to_string();
+        if let Some(p) = self.memo.get(&key) {
+            return p.clone();
+        }
+        let plan = match self.planner.plan(task) {
+            Ok(r) if r.status == Status::Solved => Some(r.plan),
+            _ => None,
+        };
+        self.memo.insert(key, plan.clone());
+        plan
+    }
+
+    /// The class of one PLAHX round.
+    fn judge(&mut self, domain: &TargetDomain, a: &Attempt, inst: &Instance) -> OutcomeClass {
+        if let Some(f) = &a.failure {
+            if f.class != OutcomeClass::PlanInvalid {
+                return f.class;
+            }
+        }
+        let src = plahx_translate::extract::region(
+            &a.completion,
+            plahx_translate::extract::Form::Sections,
+        );
+        let Ok((task, _)) = abstraction::check(&domain.model, &src) else {
+            return OutcomeClass::SyntaxError;
+        };
+        let plan = self.plan(&task);
+        classify_plan(
+            &Abstraction::from_task(&task),
+            &inst.z,
+            &inst.truth,
+            plan.as_deref(),
+        )
+    }
+}
+
+fn sums(attempts: &[Attempt]) -> (usize, usize, usize, f64, f64, usize, bool) {
+    let prompt = attempts.first().map_or(0, |a| a.prompt_tokens);
+    let total = attempts
+        .iter()
+        .map(|a| a.prompt_tokens + a.completion_tokens)
+        .sum();
+    let completion = attempts.iter().map(|a| a.completion_tokens).sum();
+    let gen: f64 = attempts.iter().map(|a| a.generation_seconds).sum();
+    let pr: f64 = attempts.iter().map(|a| a.prompt_seconds).sum();
+    let reused = attempts.iter().map(|a| a.reused_prompt_tokens).sum();
+    let cached = attempts.iter().all(|a| a.cached);
+    (prompt, total, completion, gen, pr, reused, cached)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn record(
+    domain: &TargetDomain,
+    method: &str,
+    inst: &Instance,
+    attempts: &[Attempt],
+    first_shot: OutcomeClass,
+    class: OutcomeClass,
+    message: Option<String>,
+    seconds: f64,
+    drift: Option<f64>,
+) -> Record {
+    let (prompt, total, completion, gen, pr, reused, cached) = sums(attempts);
+    Record {
+        domain: domain.name.clone(),
+        method: method.to_string(),
+        id: inst.id.clone(),
+        first_shot,
+        class,
+        rounds: attempts.len(),
+        prompt_tokens: prompt,
+        total_tokens: total,
+        completion_tokens: completion,
+        generation_seconds: gen,
+        prompt_seconds: pr,
+        reused_prompt_tokens: reused,
+        cached,
+        seconds,
+        message,
+        drift,
+    }
+}
+
+fn run_plahx(
+    t: &Translator,
+    bench: &Bench,
+    shots: &[Demonstration],
+    grammar: bool,
+    judge: &mut PlahxJudge,
+    oracle: bool,
+) -> Result<Vec<Record>, String> {
+    let method = if grammar { "plahx" } else { "plahx-nogrammar" };
+    let mut out = Vec::new();
+    for inst in &bench.instances {
+        let started = Instant::now();
+        let planner = judge.planner.clone();
+        let mut verifier = |task: &LiftedTask| -> Result<(), String> {
+            match planner.plan(task) {
+                Ok(r) if r.status == Status::Solved => Ok(()),
+                Ok(r) => Err(plahx_translate::solve::plan_failure(&r)),
+                Err(e) => Err(e),
+            }
+        };
+        let tr = t
+            .translate_with(TranslateRequest {
+                domain: &bench.domain,
+                text: &inst.text,
+                demos: Some(shots),
+                truth: oracle.then_some(inst.z_text.as_str()),
+                grammar: Some(grammar),
+                verifier: (t.config().repair > 0).then_some(&mut verifier as _),
+            })
+            .map_err(|e| e.to_string())?;
+        let first = judge.judge(&bench.domain, &tr.attempts[0], inst);
+        let last = judge.judge(&bench.domain, tr.attempts.last().expect("one round"), inst);
+        out.push(record(
+            &bench.domain,
+            method,
+            inst,
+            &tr.attempts,
+            first,
+            last,
+            tr.failure.as_ref().map(Failure::to_string),
+            started.elapsed().as_secs_f64(),
+            None,
+        ));
+        progress(
+            method,
+            &bench.domain.name,
+            out.len(),
+            bench.instances.len(),
+            last,
+        );
+    }
+    Ok(out)
+}
+
+fn progress(method: &str, domain: &str, done: usize, total: usize, class: OutcomeClass) {
+    tracing::info!("{method} {domain} {done}/{total}: {class}");
+    if done == total || done % 10 == 0 {
+        eprintln!("  {method:<16} {domain:<14} {done:>3}/{total}");
+    }
+}
+
+/// Plans `problem` (text) under `domain` (text) with FD in a fresh temporary directory.
+fn fd_plan(
+    fd: &FastDownward,
+    config: FdConfig,
+    domain: &str,
+    problem: &str,
+    timeout: f64,
+) -> Result<Option<Vec<String>>, String> {
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let d = dir.path().join("domain.pddl");
+    let p = dir.path().join("problem.pddl");
+    std::fs::write(&d, domain).map_err(|e| e.to_string())?;
+    std::fs::write(&p, problem).map_err(|e| e.to_string())?;
+    let work = dir.path().join("work");
+    std::fs::create_dir_all(&work).map_err(|e| e.to_string())?;
+    let run = run_fast_downward(fd, config, &d, &p, &work, timeout)?;
+    tracing::debug!(
+        "Fast Downward {config:?}: {} in {:.2}s",
+        run.status,
+        run.seconds
+    );
+    Ok(run.plan)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_llm_p(
+    t: &Translator,
+    bench: &Bench,
+    shots: &[Demonstration],
+    fd: &FastDownward,
+    methods: &[String],
+    timeout: f64,
+    oracle: bool,
+) -> Result<Vec<Record>, String> {
+    let mut out = Vec::new();
+    for inst in &bench.instances {
+        let started = Instant::now();
+        let tr = baselines::translate_llm_p(
+            t,
+            &bench.domain,
+            shots,
+            &inst.text,
+            oracle.then_some(inst.problem.as_str()),
+        )
+        .map_err(|e| e.to_string())?;
+        let secs = started.elapsed().as_secs_f64();
+        for (method, config) in [
+            ("llm-p-fd", FdConfig::LamaFirst),
+            ("llm-p-ff", FdConfig::LazyGreedyFfPreferred),
+        ] {
+            if !methods.iter().any(|m| m == method) {
+                continue;
+            }
+            let started = Instant::now();
+            let class = match (&tr.failure, &tr.task) {
+                (Some(f), _) => f.class,
+                (None, Some(task)) => {
+                    let text = tr.problem_text.clone().unwrap_or_default();
+                    let plan = fd_plan(fd, config, &bench.domain.pddl, &text, timeout)?;
+                    classify_plan(
+                        &Abstraction::from_task(task),
+                        &inst.z,
+                        &inst.truth,
+                        plan.as_deref(),
+                    )
+                }
+                (None, None) => OutcomeClass::SyntaxError,
+            };
+            out.push(record(
+                &bench.domain,
+                method,
+                inst,
+                &tr.attempts,
+                class,
+                class,
+                tr.failure.as_ref().map(Failure::to_string),
+                secs + started.elapsed().as_secs_f64(),
+                None,
+            ));
+        }
+        progress(
+            "llm-p",
+            &bench.domain.name,
+            out.len() / 2usize.max(1),
+            bench.instances.len(),
+            out.last().map_or(OutcomeClass::SyntaxError, |r| r.class),
+        );
+    }
+    Ok(out)
+}
+
+fn run_isr(
+    t: &Translator,
+    bench: &Bench,
+    shots: &[Demonstration],
+    fd: &FastDownward,
+    timeout: f64,
+    oracle: bool,
+) -> Result<Vec<Record>, String> {
+    let theta: Vec<(String, Vec<String>)> = bench
+        .instances
+        .iter()
+        .take(20)
+        .map(|i| (i.problem.clone(), i.optimal_plan.clone()))
+        .collect();
+    let mut out = Vec::new();
+    for inst in &bench.instances {
+        let started = Instant::now();
+        let mut plan: Option<Vec<String>> = None;
+        let mut fd_error = None;
+        let mut verifier = |domain_text: &str, task: &LiftedTask| -> Result<(), String> {
+            let problem =
+                Abstraction::from_task(task).to_problem(&task.domain.name, &task.problem_name);
+            match fd_plan(fd, FdConfig::LamaFirst, domain_text, &problem, timeout) {
+                Ok(Some(p)) => {
+                    plan = Some(p);
+                    Ok(())
+                }
+                Ok(None) => Err("Fast Downward found no plan for this domain and problem".into()),
+                Err(e) => {
+                    fd_error = Some(e.clone());
+                    Err(e)
+                }
+            }
+        };
+        let truth = format!("{}\n{}", bench.domain.pddl_without_comments(), inst.problem);
+        let tr = baselines::translate_isr(
+            t,
+            &bench.domain,
+            shots,
+            &inst.text,
+            oracle.then_some(truth.as_str()),
+            &mut verifier,
+        )
+        .map_err(|e| e.to_string())?;
+        if let Some(e) = fd_error {
+            return Err(format!("Fast Downward: {e}"));
+        }
+        let mut d = None;
+        let judge = |a: &Attempt| -> OutcomeClass {
+            a.failure
+                .as_ref()
+                .map_or(OutcomeClass::Success, |f| f.class)
+        };
+        let first = match judge(&tr.attempts[0]) {
+            OutcomeClass::Success | OutcomeClass::PlanInvalid => OutcomeClass::PlanInvalid,
+            c => c,
+        };
+        let class = match (&tr.failure, &tr.domain_text, &tr.task) {
+            (Some(f), _, _) if f.class != OutcomeClass::PlanInvalid => f.class,
+            (_, Some(dtext), Some(task)) => {
+                let dr = drift(&bench.domain, dtext, &theta);
+                d = Some(dr.value);
+                if dr.drifted {
+                    OutcomeClass::DomainDrift
+                } else {
+                    classify_plan(
+                        &Abstraction::from_task(task),
+                        &inst.z,
+                        &inst.truth,
+                        plan.as_deref(),
+                    )
+                }
+            }
+            (Some(f), _, _) => f.class,
+            _ => OutcomeClass::SyntaxError,
+        };
+        // The first round's class is final only when it was not refined.
+        let first = if tr.attempts.len() == 1 { class } else { first };
+        out.push(record(
+            &bench.domain,
+            "isr-llm",
+            inst,
+            &tr.attempts,
+            first,
+            class,
+            tr.failure.as_ref().map(Failure::to_string),
+            started.elapsed().as_secs_f64(),
+            d,
+        ));
+        progress(
+            "isr-llm",
+            &bench.domain.name,
+            out.len(),
+            bench.instances.len(),
+            class,
+        );
+    }
+    Ok(out)
+}
+
+fn pct(n: usize, d: usize) -> String {
+    if d == 0 {
+        "–".into()
+    } else {
+        format!("{:.1}", 100.0 * n as f64 / d as f64)
+    }
+}
+
+fn methods_in(records: &[Record]) -> Vec<String> {
+    let order = [
+        "plahx",
+        "plahx-nogrammar",
+        "llm-p-fd",
+        "llm-p-ff",
+        "isr-llm",
+    ];
+    let present: HashSet<&str> = records.iter().map(|r| r.method.as_str()).collect();
+    order
+        .iter()
+        .filter(|m| present.contains(*m))
+        .map(|m| m.to_string())
+        .collect()
+}
+
+fn domains_in(records: &[Record]) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in records {
+        if !v.contains(&r.domain) {
+            v.push(r.domain.clone());
+        }
+    }
+    v
+}
+
+fn table1(records: &[Record], repair: bool) -> String {
+    let methods = methods_in(records);
+    let mut s = String::from("# Table 1: success rate (%) on the test instances\n\n");
+    s.push_str("Success: the plan passes our validator on the ground-truth problem.");
+    if repair {
+        s.push_str(" Each cell: first shot / after repair (PLAHX) or self-refinement (ISR-LLM).");
+    }
+    s.push_str("\n\n| domain | n |");
+    for m in &methods {
+        let _ = write!(s, " {m} |");
+    }
+    s.push_str("\n|---|---|");
+    s.push_str(&"---|".repeat(methods.len()));
+    s.push('\n');
+    let mut rows = domains_in(records);
+    rows.push("total".into());
+    for d in &rows {
+        let sel = |m: &str| -> Vec<&Record> {
+            records
+                .iter()
+                .filter(|r| r.method == m && (d == "total" || &r.domain == d))
+                .collect()
+        };
+        let n = sel(&methods[0]).len();
+        let _ = write!(s, "| {d} | {n} |");
+        for m in &methods {
+            let v = sel(m);
+            let first = v
+                .iter()
+                .filter(|r| r.first_shot == OutcomeClass::Success)
+                .count();
+            let last = v
+                .iter()
+                .filter(|r| r.class == OutcomeClass::Success)
+                .count();
+            if repair && m != "llm-p-fd" && m != "llm-p-ff" {
+                let _ = write!(s, " {} / {} |", pct(first, v.len()), pct(last, v.len()));
+            } else {
+                let _ = write!(s, " {} |", pct(last, v.len()));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (n, sum) = v.fold((0usize, 0.0), |(n, s), x| (n + 1, s + x));
+    (n > 0).then(|| sum / n as f64)
+}
+
+fn table2(records: &[Record]) -> String {
+    let methods = methods_in(records);
+    let mut s = String::from(
+        "# Table 2: mean token cost per task\n\nTokens: t(prompt) + t(completion) over every \
+         round, by the backend's own tokenizer (first-round prompt tokens in parentheses).\n\n| domain |",
+    );
+    for m in &methods {
+        let _ = write!(s, " {m} |");
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---|".repeat(methods.len()));
+    s.push('\n');
+    for d in domains_in(records) {
+        let _ = write!(s, "| {d} |");
+        for m in &methods {
+            let sel: Vec<&Record> = records
+                .iter()
+                .filter(|r| &r.method == m && r.domain == d)
+                .collect();
+            match (
+                mean(sel.iter().map(|r| r.total_tokens as f64)),
+                mean(sel.iter().map(|r| r.prompt_tokens as f64)),
+            ) {
+                (Some(t), Some(p)) => {
+                    let _ = write!(s, " {t:.0} ({p:.0}) |");
+                }
+                _ => s.push_str(" – |"),
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn fig2(records: &[Record]) -> (String, String) {
+    let methods = methods_in(records);
+    let mut md =
+        String::from("# Fig. 2: outcome classes (final class, % of tasks)\n\n| domain | method |");
+    for c in OutcomeClass::ALL {
+        let _ = write!(md, " {c} |");
+    }
+    md.push_str("\n|---|---|");
+    md.push_str(&"---|".repeat(6));
+    md.push('\n');
+    let mut bars = Vec::new();
+    for d in domains_in(records) {
+        for m in &methods {
+            let sel: Vec<&Record> = records
+                .iter()
+                .filter(|r| &r.method == m && r.domain == d)
+                .collect();
+            let counts: Vec<usize> = OutcomeClass::ALL
+                .iter()
+                .map(|c| sel.iter().filter(|r| r.class == *c).count())
+                .collect();
+            let _ = write!(md, "| {d} | {m} |");
+            for &c in &counts {
+                let _ = write!(md, " {} |", pct(c, sel.len()));
+            }
+            md.push('\n');
+            bars.push(svg::Bar {
+                label: format!("{d} · {m}"),
+                parts: counts
+                    .iter()
+                    .map(|&c| c as f64 / sel.len().max(1) as f64)
+                    .collect(),
+            });
+        }
+    }
+    let names: Vec<String> = OutcomeClass::ALL.iter().map(|c| c.to_string()).collect();
+    (
+        md,
+        svg::stacked_bars("Outcome classes per domain and method", &names, &bars),
+    )
+}
+
+/// Mean t(𝒫) against k for each method, counted with the backend's tokenizer.
+fn k_sweep(t: &Translator, benches: &[Bench], n: usize) -> Result<(String, String), String> {
+    let mut md = String::from(
+        "# Token use against k\n\nMean t(prompt) in tokens of the first-round prompt, counted \
+         with the backend's tokenizer (no model answers).\n\n| domain | method |",
+    );
+    for k in 1..=6 {
+        let _ = write!(md, " k={k} |");
+    }
+    md.push_str("\n|---|---|");
+    md.push_str(&"---|".repeat(6));
+    md.push('\n');
+    let mut panels = Vec::new();
+    for b in benches {
+        let exclude: HashSet<String> = b.instances.iter().map(|i| i.z.to_string()).collect();
+        let shots = demos::train_split(&b.domain, 6, &exclude).map_err(|e| e.to_string())?;
+        let mut series = Vec::new();
+        for method in ["plahx", "llm-p", "isr-llm"] {
+            let mut points = Vec::new();
+            let _ = write!(md, "| {} | {method} |", b.domain.name);
+            for k in 1..=6 {
+                let mut v = Vec::new();
+                for inst in b.instances.iter().take(n) {
+                    let p = match method {
+                        "plahx" => abstraction_prompt(&b.domain, &shots[..k], &inst.text),
+                        "llm-p" => baselines::llm_p_prompt(&b.domain, &shots[..k], &inst.text),
+                        _ => baselines::isr_prompt(&b.domain, &shots[..k], &inst.text),
+                    };
+                    match t.count_tokens(&p).map_err(|e| e.to_string())? {
+                        Some(c) => v.push(c as f64),
+                        None => return Ok(("# Token use against k\n\nThis backend cannot count tokens before answering.\n".into(), String::new())),
+                    }
+                }
+                let m = mean(v.into_iter()).unwrap_or(0.0);
+                let _ = write!(md, " {m:.0} |");
+                points.push((k as f64, m));
+            }
+            md.push('\n');
+            series.push(svg::Series {
+                label: method.into(),
+                points,
+            });
+        }
+        panels.push(svg::Panel {
+            title: b.domain.name.clone(),
+            x_label: "k (demonstrations)".into(),
+            y_label: "mean prompt tokens".into(),
+            series,
+        });
+    }
+    Ok((md, svg::render(&panels)))
+}
+
+fn speed_of(records: &[Record]) -> String {
+    let live: Vec<&Record> = records
+        .iter()
+        .filter(|r| !r.cached && r.completion_tokens > 0)
+        .collect();
+    let gen_t: usize = live.iter().map(|r| r.completion_tokens).sum();
+    let gen_s: f64 = live.iter().map(|r| r.generation_seconds).sum();
+    let pr_t: usize = live
+        .iter()
+        .map(|r| r.prompt_tokens.saturating_sub(r.reused_prompt_tokens))
+        .sum();
+    let pr_s: f64 = live.iter().map(|r| r.prompt_seconds).sum();
+    format!(
+        "{} uncached answers: generation {:.1} tokens/s, prompt evaluation {:.1} tokens/s (reused prefix tokens not counted), {:.2} s/task (translation + planning, mean)",
+        live.len(),
+        gen_t as f64 / gen_s.max(1e-9),
+        pr_t as f64 / pr_s.max(1e-9),
+        mean(live.iter().map(|r| r.seconds)).unwrap_or(0.0)
+    )
+}
+
+/// Times `n` PLAHX translations without the cache, prefix reuse on and then off.
+fn speed_run(a: &TranslateBenchArgs, bench: &Bench, n: usize) -> Result<String, String> {
+    let mut s = String::new();
+    for reuse in [true, false] {
+        let mut flags = a.llm.clone();
+        flags.no_cache = true;
+        flags.no_prefix_reuse = !reuse;
+        let config = flags.config(None)?;
+        let t = Translator::new(config).map_err(|e| e.to_string())?;
+        let exclude: HashSet<String> = bench.instances.iter().map(|i| i.z.to_string()).collect();
+        let shots = t
+            .demonstrations(&bench.domain, &exclude)
+            .map_err(|e| e.to_string())?;
+        let mut secs = Vec::new();
+        let mut tokens = (0usize, 0usize);
+        let mut gen = 0.0;
+        for inst in bench.instances.iter().take(n) {
+            let started = Instant::now();
+            let tr = t
+                .translate_with(TranslateRequest {
+                    domain: &bench.domain,
+                    text: &inst.text,
+                    demos: Some(&shots),
+                    truth: None,
+                    grammar: None,
+                    verifier: None,
+                })
+                .map_err(|e| e.to_string())?;
+            secs.push(started.elapsed().as_secs_f64());
+            tokens.0 += tr.completion_tokens();
+            tokens.1 += tr
+                .attempts
+                .iter()
+                .map(|x| x.reused_prompt_tokens)
+                .sum::<usize>();
+            gen += tr
+                .attempts
+                .iter()
+                .map(|x| x.generation_seconds)
+                .sum::<f64>();
+        }
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} | {:.2} | {:.1} | {} |",
+            bench.domain.name,
+            if reuse { "on" } else { "off" },
+            mean(secs.iter().copied()).unwrap_or(0.0),
+            super::baselines::median(&secs).unwrap_or(0.0),
+            tokens.0 as f64 / f64::max(gen, 1e-9),
+            tokens.1 / secs.len().max(1)
+        );
+    }
+    Ok(s)
+}
+
+pub fn run(a: TranslateBenchArgs) -> Exit {
+    match run_inner(&a) {
+        Ok(()) => Exit::Success,
+        Err(e) => {
+            eprintln!("error: {e}");
+            Exit::Failure
+        }
+    }
+}
+
+fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
+    for m in &a.methods {
+        if !["plahx", "llm-p-fd", "llm-p-ff", "isr-llm"].contains(&m.as_str()) {
+            return Err(format!(
+                "unknown method `{m}` (expected plahx, llm-p-fd, llm-p-ff, isr-llm)"
+            ));
+        }
+    }
+    let benches: Vec<Bench> = a
+        .bench
+        .iter()
+        .map(|d| read_index(d, a.count))
+        .collect::<Result<_, _>>()?;
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    let config = a.llm.config(None)?;
+    let backend = config.llm;
+    let oracle = backend == BackendKind::Oracle;
+    let repair = config.repair > 0;
+    let mut translator = Translator::new(config).map_err(|e| e.to_string())?;
+    translator.set_cancel(crate::cli::interrupt_flag());
+    let needs_fd = a.methods.iter().any(|m| m != "plahx");
+    let fd = if needs_fd {
+        let fd = locate_fast_downward(&a.fast_downward, &a.shared)?;
+        eprintln!("Fast Downward: {fd}");
+        Some(fd)
+    } else {
+        None
+    };
+    let started = Instant::now();
+    let mut records = Vec::new();
+    let mut timing = String::new();
+    for b in &benches {
+        let exclude: HashSet<String> = b.instances.iter().map(|i| i.z.to_string()).collect();
+        let shots = translator
+            .demonstrations(&b.domain, &exclude)
+            .map_err(|e| e.to_string())?;
+        eprintln!(
+            "{}: {} instances from {}, {} demonstrations",
+            b.domain.name,
+            b.instances.len(),
+            b.dir.display(),
+            shots.len()
+        );
+        let mut judge = PlahxJudge {
+            planner: LocalPlanner {
+                config: Default::default(),
+                limits: RunLimits {
+                    time: Some(Duration::from_secs_f64(a.plan_time_limit)),
+                    cancel: None,
+                },
+            },
+            memo: HashMap::new(),
+        };
+        let mut run = |name: &str,
+                       f: &mut dyn FnMut() -> Result<Vec<Record>, String>|
+         -> Result<(), String> {
+            let t = Instant::now();
+            let r = f()?;
+            let _ = writeln!(
+                timing,
+                "| {} | {name} | {} | {:.1} |",
+                b.domain.name,
+                r.len(),
+                t.elapsed().as_secs_f64()
+            );
+            records.extend(r);
+            Ok(())
+        };
+        if a.methods.iter().any(|m| m == "plahx") {
+            for g in &a.grammar {
+                let on = match g.as_str() {
+                    "on" => true,
+                    "off" => false,
+                    _ => return Err(format!("--grammar takes on and/or off, not `{g}`")),
+                };
+                run(if on { "plahx" } else { "plahx-nogrammar" }, &mut || {
+                    run_plahx(&translator, b, &shots, on, &mut judge, oracle)
+                })?;
+            }
+        }
+        if let Some(fd) = &fd {
+            if a.methods.iter().any(|m| m.starts_with("llm-p")) {
+                run("llm-p", &mut || {
+                    run_llm_p(&translator, b, &shots, fd, &a.methods, a.fd_timeout, oracle)
+                })?;
+            }
+            if a.methods.iter().any(|m| m == "isr-llm") {
+                run("isr-llm", &mut || {
+                    run_isr(&translator, b, &shots, fd, a.fd_timeout, oracle)
+                })?;
+            }
+        }
+    }
+    let total_s = started.elapsed().as_secs_f64();
+    let mut jsonl = String::new();
+    for r in &records {
+        jsonl.push_str(&serde_json::to_string(r).expect("records serialise"));
+        jsonl.push('\n');
+    }
+    let write = |name: &str, text: &str| -> Result<(), String> {
+        std::fs::write(a.out.join(name), text).map_err(|e| format!("{name}: {e}"))
+    };
+    write("results.jsonl", &jsonl)?;
+    write("table1_success.md", &table1(&records, repair))?;
+    write("table2_tokens.md", &table2(&records))?;
+    let (f2md, f2svg) = fig2(&records);
+    write("fig2_outcomes.md", &f2md)?;
+    write("fig2_outcomes.svg", &f2svg)?;
+    if a.k_sweep > 0 && !oracle {
+        let (md, svg) = k_sweep(&translator, &benches, a.k_sweep)?;
+        write("tokens_vs_k.md", &md)?;
+        if !svg.is_empty() {
+            write("tokens_vs_k.svg", &svg)?;
+        }
+    }
+    let mut speed = format!(
+        "# Speed\n\nBackend `{backend}`, model `{}`.\n\nMain run: {}\n\n| domain | method | tasks | wall s |\n|---|---|---|---|\n{timing}\nWhole run: {total_s:.1} s.\n",
+        translator.model_id(),
+        speed_of(&records)
+    );
+    if a.speed > 0 && backend == BackendKind::Embedded {
+        if let Some(b) = benches
+            .iter()
+            .find(|b| b.domain.name == "blocks")
+            .or(benches.first())
+        {
+            drop(translator);
+            speed.push_str("\n## Prefix reuse (no completion cache, PLAHX prompt, grammar as configured)\n\n| domain | prefix reuse | mean s/task | median s/task | generation tokens/s | reused prompt tokens/task |\n|---|---|---|---|---|---|\n");
+            speed.push_str(&speed_run(a, b, a.speed)?);
+        }
+    }
+    write("speed.md", &speed)?;
+    let cmdline: Vec<String> = std::env::args().collect();
+    write(
+        "README.md",
+        &format!(
+            "# plahx bench translate\n\n```sh\n{}\n```\n\nFiles: table1_success.md, table2_tokens.md, fig2_outcomes.md/.svg, tokens_vs_k.md/.svg, speed.md, results.jsonl (one line per method × instance).\n",
+            cmdline.join(" ")
+        ),
+    )?;
+    print!(
+        "{}\n{}\n{}\n{}",
+        table1(&records, repair),
+        table2(&records),
+        f2md,
+        speed
+    );
+    Ok(())
+}
