@@ -95,7 +95,8 @@ fn a_real_server_answers_under_the_grammar_with_usage_and_its_own_tokenizer() {
         cache: false,
         shots: 1,
         max_tokens: 48,
-        llm_timeout: 60.0,
+        // Generous: a loaded 2-core machine serves slowly; a timeout would be a finding, not a bug.
+        llm_timeout: 300.0,
         ..TranslateConfig::default()
     })
     .unwrap();
