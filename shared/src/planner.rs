@@ -100,7 +100,7 @@ pub fn plahx_and_validate(
     config: &PlahxConfig,
     limits: &RunLimits,
     started: Instant,
-) -> Result<PlanReport, String> {
+) -> Result<PlanReport, plahx::PlahxError> {
     let mut report = PlanReport::empty(task);
     let mut r = plahx::run(task, config, limits)?;
     report.expanded = r.expansions + r.fallback_expansions + r.polish_expansions;

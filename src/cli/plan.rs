@@ -6,7 +6,9 @@ use clap::Args;
 use plahx_core::ground::ground;
 use plahx_core::heuristic::HeuristicKind;
 use plahx_core::pddl::SourceFile;
-use plahx_core::plahx::{BoundSharing, ConflictMode, PlahxConfig, RunLimits, SubspaceLimit};
+use plahx_core::plahx::{
+    BoundSharing, ConflictMode, MigrationMode, PlahxConfig, RunLimits, SubspaceLimit, Topology,
+};
 use plahx_core::plan::format_plan;
 use plahx_core::planner::{plahx_and_validate, search_and_validate, Algorithm, PlanReport, Status};
 use plahx_core::search::{LimitKind, Limits, SearchOptions};
@@ -107,9 +109,21 @@ struct PlahxFlags {
     /// Migrate every K generations [default: 5].
     #[arg(long, value_name = "K")]
     migrate_every: Option<usize>,
-    /// Individuals per migration [default: 1].
+    /// Individuals per migration, the sender's best [default: 1].
     #[arg(long, value_name = "N")]
     migrants: Option<usize>,
+    /// At most N arriving migrants replace the receiver's worst, each only if better
+    /// [default: 1].
+    #[arg(long, value_name = "N")]
+    replace_rate: Option<usize>,
+    /// Migration topology: ring or full (free-form edges: `topology = { edges = [[0, 1]] }`
+    /// in --config) [default: ring].
+    #[arg(long, value_name = "T", value_parser = ["ring", "full"])]
+    topology: Option<String>,
+    /// p2p (one neighbour per migration, in turn) or broadcast (all neighbours)
+    /// [default: p2p].
+    #[arg(long, value_name = "M", value_parser = ["p2p", "broadcast"])]
+    migration: Option<String>,
     /// Random seed [default: 0].
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
@@ -158,7 +172,7 @@ impl PlahxFlags {
              stop_after => stop_after, mutation_base => mutation_base,
              mutation_divisor => mutation_divisor, rho0 => rho0, rho_decay => rho_decay, tau => tau,
              weight_floor => weight_floor, islands => islands, migrate_every => migrate_every,
-             migrants => migrants, seed => seed, threads => threads,
+             migrants => migrants, replace_rate => replace_rate, seed => seed, threads => threads,
              local_expansions => local_expansions, population_expansions => population_expansions,
              polish_expansions => polish_expansions);
         if let Some(b) = &self.bound_sharing {
@@ -177,7 +191,20 @@ impl PlahxFlags {
         if self.no_conflicts {
             c.conflicts = ConflictMode::Off;
         }
-        c.check()?;
+        if let Some(t) = &self.topology {
+            c.topology = match t.as_str() {
+                "full" => Topology::Full,
+                _ => Topology::Ring,
+            };
+        }
+        if let Some(m) = &self.migration {
+            c.migration = if m == "broadcast" {
+                MigrationMode::Broadcast
+            } else {
+                MigrationMode::P2p
+            };
+        }
+        c.check().map_err(|e| e.to_string())?;
         Ok(c)
     }
 }

@@ -15,7 +15,10 @@
 //! weight_floor = 0.1       # ℓ_b
 //! islands = 1              # this implementation's additions follow
 //! migrate_every = 5
-//! migrants = 1
+//! migrants = 1             # emigrants selected (the best) per migration
+//! replace_rate = 1         # at most this many members replaced per arrival (fair replace)
+//! topology = "ring"        # or "full", or { edges = [[0, 1], [1, 0]] }
+//! migration = "p2p"        # or "broadcast"
 //! seed = 0
 //! threads = 1
 //! fallback = true
@@ -27,6 +30,9 @@
 //! population_expansions = 200000
 //! ```
 
+use super::error::PlahxError;
+use super::migration::MigrationMode;
+use super::topology::Topology;
 use serde::{Deserialize, Serialize};
 
 /// l_max: the largest genome length.
@@ -132,8 +138,15 @@ pub struct PlahxConfig {
     pub islands: usize,
     /// Migrate every this many generations (ring topology).
     pub migrate_every: usize,
-    /// Individuals each island sends per migration (its best; they replace the receiver's worst).
+    /// Individuals each island sends per migration (its best).
     pub migrants: usize,
+    /// At most this many of an arrival's migrants replace the receiver's worst members, each
+    /// only if it is better (pagmo2's fair replacement with a rate).
+    pub replace_rate: usize,
+    /// Where migrants go.
+    pub topology: Topology,
+    /// One neighbour per migration in turn (p2p), or all of them (broadcast).
+    pub migration: MigrationMode,
     /// Seed of every random choice.
     pub seed: u64,
     /// Worker threads for local searches.
@@ -176,6 +189,9 @@ impl Default for PlahxConfig {
             islands: 1,
             migrate_every: 5,
             migrants: 1,
+            replace_rate: 1,
+            topology: Topology::Ring,
+            migration: MigrationMode::P2p,
             seed: 0,
             threads: 1,
             fallback: true,
@@ -214,17 +230,18 @@ impl PlahxConfig {
     /// use plahx_core::plahx::{PlahxConfig, SubspaceLimit};
     /// let c = PlahxConfig::from_toml("population = 6\nmax_subspace = 11\n").unwrap();
     /// assert_eq!((c.population, c.max_subspace), (6, SubspaceLimit::Fixed(11)));
-    /// assert!(PlahxConfig::from_toml("populaton = 6").unwrap_err().contains("populaton"));
+    /// assert!(PlahxConfig::from_toml("populaton = 6").unwrap_err().to_string().contains("populaton"));
     /// ```
-    pub fn from_toml(text: &str) -> Result<PlahxConfig, String> {
-        let c: PlahxConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<PlahxConfig, PlahxError> {
+        let c: PlahxConfig =
+            toml::from_str(text).map_err(|e| PlahxError::ConfigSyntax(e.to_string()))?;
         c.check()?;
         Ok(c)
     }
 
     /// Rejects values the method cannot run with, naming the field.
-    pub fn check(&self) -> Result<(), String> {
-        let bad = |field: &str, why: &str| Err(format!("invalid `{field}`: {why}"));
+    pub fn check(&self) -> Result<(), PlahxError> {
+        let bad = |field: &'static str, why: &str| Err(PlahxError::config(field, why));
         if self.population == 0 {
             return bad("population", "must be at least 1");
         }
@@ -257,6 +274,6 @@ impl PlahxConfig {
                 return bad("max_subspace", "must be at least 1");
             }
         }
-        Ok(())
+        self.topology.check(self.islands as u32)
     }
 }

@@ -37,14 +37,18 @@ impl ConflictEvent {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 struct PairState {
     weight: f64,
     count: u32,
 }
 
 /// w(a, a') for all pairs of ground actions, sparse.
-#[derive(Clone, Debug)]
+///
+/// It serialises as the list of conflicted pairs in ascending order (the partner lists are
+/// rebuilt), so a snapshot is deterministic and independent of hash order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "RecorderSnapshot", try_from = "RecorderSnapshot")]
 pub struct ConflictRecorder {
     pairs: FxHashMap<(u32, u32), PairState>,
     partners: Vec<Vec<u32>>,
@@ -97,8 +101,8 @@ impl ConflictRecorder {
     pub fn penalize(&mut self, e: ConflictEvent, rho: f64) {
         let key = (e.first, e.second);
         let entry = self.pairs.entry(key).or_insert_with(|| {
-            self.partners[e.first as usize].push(e.second);
-            self.partners[e.second as usize].push(e.first);
+            insert_sorted(&mut self.partners[e.first as usize], e.second);
+            insert_sorted(&mut self.partners[e.second as usize], e.first);
             PairState {
                 weight: 1.0,
                 count: 0,
@@ -128,5 +132,59 @@ impl ConflictRecorder {
     /// Number of pairs that ever conflicted.
     pub fn conflicted_pairs(&self) -> usize {
         self.pairs.len()
+    }
+}
+
+/// Partner lists stay ascending, so ω sums its terms in one order however the recorder was
+/// built (live, or restored from a snapshot): floating-point results stay bit-identical.
+fn insert_sorted(list: &mut Vec<u32>, x: u32) {
+    if let Err(at) = list.binary_search(&x) {
+        list.insert(at, x);
+    }
+}
+
+/// The serialised form of a [`ConflictRecorder`].
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct RecorderSnapshot {
+    actions: u32,
+    tau: f64,
+    floor: f64,
+    /// (first, second, weight, count), ascending by pair.
+    pairs: Vec<(u32, u32, f64, u32)>,
+}
+
+impl From<ConflictRecorder> for RecorderSnapshot {
+    fn from(r: ConflictRecorder) -> RecorderSnapshot {
+        let mut pairs: Vec<(u32, u32, f64, u32)> = r
+            .pairs
+            .iter()
+            .map(|(&(a, b), p)| (a, b, p.weight, p.count))
+            .collect();
+        pairs.sort_unstable_by_key(|&(a, b, _, _)| (a, b));
+        RecorderSnapshot {
+            actions: r.partners.len() as u32,
+            tau: r.tau,
+            floor: r.floor,
+            pairs,
+        }
+    }
+}
+
+impl TryFrom<RecorderSnapshot> for ConflictRecorder {
+    type Error = String;
+    fn try_from(s: RecorderSnapshot) -> Result<ConflictRecorder, String> {
+        let mut r = ConflictRecorder::new(s.actions as usize, s.tau, s.floor);
+        for (a, b, weight, count) in s.pairs {
+            if a >= b || b >= s.actions {
+                return Err(format!(
+                    "conflict pair ({a}, {b}) is not an ordered pair of the {} actions",
+                    s.actions
+                ));
+            }
+            insert_sorted(&mut r.partners[a as usize], b);
+            insert_sorted(&mut r.partners[b as usize], a);
+            r.pairs.insert((a, b), PairState { weight, count });
+        }
+        Ok(r)
     }
 }

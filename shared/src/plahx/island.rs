@@ -1,179 +1,385 @@
-//! An island: a sub-population with its own conflict recorder and random stream, which
-//! evolves one generation at a time and talks to the others only through signals.
+//! An island: a sub-population with its own conflict recorder, memo and random stream, which
+//! runs one generation at a time ([`Island::evolve`]) and talks to the rest of the run only
+//! through signals. The same code runs in one process and in a cluster worker.
+//!
+//! One generation, in order:
+//! 1. absorb the mail (migrants by fair replacement, other islands' conflicts with ρ(m));
+//! 2. evaluate every member: the subspace genome ∪ critical is searched by A* + hFF under the
+//!    generation's bound, once per distinct subspace, unless the memo of earlier generations
+//!    already answers it;
+//! 3. report plans, apply and report this generation's conflicts, and send emigrants;
+//! 4. replace each member by its offspring (pairwise union, compatibility-guided sampling,
+//!    mutation).
+//!
+//! Step 2 may run on several threads; nothing it reads is written during the generation, so
+//! the island's state after `evolve` depends only on its state before and its inputs. An
+//! island serialises whole ([`Island::snapshot`]), so a checkpoint can be moved to another
+//! process and continued there with the same result.
 
-use super::config::{ConflictMode, PlahxConfig};
+use super::config::{BoundSharing, ConflictMode, PlahxConfig};
 use super::conflicts::{ConflictEvent, ConflictRecorder};
-use super::exchange::{IslandId, IslandLink, Migrant, Signal};
+use super::error::PlahxError;
 use super::genome::ActionSpace;
-use super::local::{Fitness, LocalResult};
+use super::local::{local_search, Fitness, LocalLimits, LocalResult};
+use super::memo::{subspace_key, Memo, MemoEntry};
+use super::migration::{fair_replace, select_best};
+use super::signal::{
+    GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, OutputSignal,
+};
 use crate::ground::GroundTask;
+use crate::search::SharedBound;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
 
 /// An individual x^(i) and the fitness of its last evaluation (offspring inherit their first
 /// parent's until they are searched).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Member {
     pub genome: Vec<u32>,
     pub fitness: Fitness,
 }
 
+/// What every island of a run shares, read-only: the task, the action space, the parameters,
+/// and the signals that stop searches from outside.
+pub struct IslandContext<'t> {
+    pub task: &'t GroundTask,
+    pub space: ActionSpace,
+    pub config: PlahxConfig,
+    /// Set by Ctrl-C or the coordinator: searches stop at once.
+    pub cancel: Arc<AtomicBool>,
+    /// f_global as this process sees it, lowered by every plan found here (read by local
+    /// searches under [`BoundSharing::Immediate`] only).
+    pub live_bound: SharedBound,
+    /// Evaluate members on the current rayon pool.
+    pub parallel: bool,
+}
+
+impl<'t> IslandContext<'t> {
+    /// The context of a run of `config` on `task`.
+    pub fn new(task: &'t GroundTask, config: &PlahxConfig) -> IslandContext<'t> {
+        let l_max = config.max_subspace.resolve(task.actions.len());
+        IslandContext {
+            task,
+            space: ActionSpace::new(task, l_max),
+            config: config.clone(),
+            cancel: Arc::new(AtomicBool::new(false)),
+            live_bound: SharedBound::unbounded(),
+            parallel: config.threads > 1,
+        }
+    }
+
+    pub fn with_cancel(mut self, cancel: Arc<AtomicBool>) -> Self {
+        self.cancel = cancel;
+        self
+    }
+}
+
+/// A sub-population and everything it remembers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Island {
     pub id: IslandId,
     pub members: Vec<Member>,
     pub recorder: ConflictRecorder,
     rng: ChaCha8Rng,
-    membership: Vec<bool>,
+    memo: Memo,
+    /// Set by a `Stop` signal: the rest of the run's searches are skipped.
+    stopped: bool,
+    #[serde(skip)]
+    scratch: Scratch,
 }
 
-/// What an island reports of one generation.
+/// Reusable working memory of the variation step; not part of the island's state.
 #[derive(Clone, Debug, Default)]
-pub struct GenerationSummary {
-    pub plans: usize,
-    pub conflicts: usize,
+struct Scratch(Vec<bool>);
+
+impl PartialEq for Scratch {
+    fn eq(&self, _: &Scratch) -> bool {
+        true
+    }
+}
+
+/// How one member got its fitness this generation.
+enum Verdict {
+    /// Searched: index into the generation's searches.
+    Searched(usize),
+    /// A subspace searched for an earlier member of this generation.
+    Duplicate(usize),
+    Memo(Fitness),
+    Skipped,
 }
 
 impl Island {
     /// `size` random individuals; the random stream depends only on (seed, island id).
-    pub fn new(id: IslandId, size: usize, space: &ActionSpace, config: &PlahxConfig) -> Island {
+    ///
+    /// ```
+    /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+    /// use plahx_core::plahx::{GenerationStep, Island, IslandContext, PlahxConfig};
+    /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
+    /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c d e) (:init (at a) (link a b) (link b c) (link c d) (link d e) (link b a) (link c b) (link e a)) (:goal (at e)))");
+    /// let g = ground(&parse_task(&d, &p).unwrap().0);
+    /// let ctx = IslandContext::new(&g, &PlahxConfig::default());
+    /// let mut island = Island::new(3, 4, &ctx);
+    /// let step = GenerationStep { generation: 1, bound: u32::MAX, time_left: None };
+    /// let report = island.evolve(&ctx, &step, Vec::new());
+    /// assert_eq!((report.island, report.generation), (3, 1));
+    /// assert_eq!(island.members.len(), 4);
+    /// let copy = Island::restore(&island.snapshot(), &ctx).unwrap();
+    /// assert_eq!(copy, island);
+    /// ```
+    pub fn new(id: IslandId, size: usize, ctx: &IslandContext) -> Island {
         let mut rng = ChaCha8Rng::seed_from_u64(
-            config.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(id as u64 + 1)),
+            ctx.config.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(id as u64 + 1)),
         );
         let members = (0..size)
             .map(|_| Member {
-                genome: space.random_genome(&mut rng),
+                genome: ctx.space.random_genome(&mut rng),
                 fitness: Fitness::UNKNOWN,
             })
             .collect();
         Island {
             id,
             members,
-            recorder: ConflictRecorder::new(space.actions, config.tau, config.weight_floor),
+            recorder: ConflictRecorder::new(
+                ctx.space.actions,
+                ctx.config.tau,
+                ctx.config.weight_floor,
+            ),
             rng,
-            membership: Vec::new(),
+            memo: Memo::default(),
+            stopped: false,
+            scratch: Scratch::default(),
         }
     }
 
-    /// Applies delivered signals. Returns `true` if the coordinator asked to stop.
-    pub fn absorb(
+    /// The island's whole state as bytes (postcard).
+    pub fn snapshot(&self) -> Vec<u8> {
+        postcard::to_allocvec(self).expect("islands serialise")
+    }
+
+    /// An island from [`snapshot`](Self::snapshot) bytes, checked against the task.
+    pub fn restore(bytes: &[u8], ctx: &IslandContext) -> Result<Island, PlahxError> {
+        let island: Island =
+            postcard::from_bytes(bytes).map_err(|e| PlahxError::Snapshot(e.to_string()))?;
+        let n = ctx.space.actions as u32;
+        if let Some(bad) = island
+            .members
+            .iter()
+            .flat_map(|m| &m.genome)
+            .find(|&&a| a >= n)
+        {
+            return Err(PlahxError::Snapshot(format!(
+                "island {} holds action {bad}, but the task has {n} actions",
+                island.id
+            )));
+        }
+        Ok(island)
+    }
+
+    /// Runs one generation (see the module header) and reports what it found and sends.
+    pub fn evolve(
         &mut self,
-        signals: Vec<Signal>,
-        generation: usize,
-        config: &PlahxConfig,
-    ) -> bool {
-        let mut stop = false;
-        for s in signals {
-            match s {
-                Signal::Migrants { migrants, .. } => {
-                    for m in migrants {
-                        // The best of the sender replace the worst here.
-                        if let Some(worst) =
-                            (0..self.members.len()).max_by_key(|&i| self.members[i].fitness)
-                        {
-                            self.members[worst] = Member {
-                                genome: m.genome,
-                                fitness: m.fitness,
-                            };
-                        }
+        ctx: &IslandContext,
+        step: &GenerationStep,
+        inbox: Vec<InputSignal>,
+    ) -> IslandReport {
+        let m = step.generation as usize;
+        self.absorb(inbox, m, ctx);
+        let deadline = step.time_left.map(|t| Instant::now() + t);
+        let (verdicts, searches) = self.evaluate(ctx, step, deadline);
+        let mut stats = GenerationStats::default();
+        let mut outputs = Vec::new();
+        for (i, verdict) in verdicts.iter().enumerate() {
+            let genome_len = self.members[i].genome.len() as u32;
+            self.members[i].fitness = match *verdict {
+                Verdict::Searched(j) => {
+                    let r = &searches[j];
+                    stats.searched += 1;
+                    stats.genome_len_sum += genome_len as u64;
+                    stats.genome_len_max = stats.genome_len_max.max(genome_len);
+                    stats.subspace_sum += r.subspace_size as u64;
+                    stats.subspace_max = stats.subspace_max.max(r.subspace_size as u32);
+                    stats.effective_sum += r.stats.distinct_applied_actions as u64;
+                    stats.expanded += r.stats.expanded;
+                    stats.generated += r.stats.generated;
+                    stats.evaluated += r.stats.evaluated;
+                    if let Some((plan, cost)) = &r.plan {
+                        outputs.push(OutputSignal::PlanFound {
+                            individual: i as u32,
+                            generation: step.generation,
+                            cost: *cost,
+                            plan: plan.clone(),
+                        });
                     }
+                    r.fitness
                 }
-                Signal::ConflictDeltas { events, .. } => {
-                    let rho = config.rho(generation);
+                Verdict::Duplicate(j) => {
+                    stats.memoised += 1;
+                    searches[j].fitness
+                }
+                Verdict::Memo(f) => {
+                    stats.memoised += 1;
+                    f
+                }
+                Verdict::Skipped => {
+                    stats.skipped += 1;
+                    self.members[i].fitness
+                }
+            };
+        }
+        if ctx.config.conflicts == ConflictMode::Search {
+            let events: Vec<ConflictEvent> = searches
+                .iter()
+                .flat_map(|r| r.events.iter().copied())
+                .collect();
+            let rho = ctx.config.rho(m);
+            for &e in &events {
+                self.recorder.penalize(e, rho);
+            }
+            stats.conflicts = events.len() as u32;
+            if ctx.config.islands > 1 && !events.is_empty() {
+                outputs.push(OutputSignal::ConflictDeltas {
+                    generation: step.generation,
+                    events,
+                });
+            }
+        }
+        if ctx.config.islands > 1 && m % ctx.config.migrate_every == 0 {
+            outputs.push(OutputSignal::Migrants {
+                generation: step.generation,
+                migrants: select_best(&self.members, ctx.config.migrants),
+            });
+        }
+        self.vary(ctx, m);
+        stats.conflicted_pairs = self.recorder.conflicted_pairs() as u32;
+        IslandReport {
+            island: self.id,
+            generation: step.generation,
+            outputs,
+            stats,
+        }
+    }
+
+    /// Applies delivered signals at the start of generation `m`.
+    fn absorb(&mut self, inbox: Vec<InputSignal>, m: usize, ctx: &IslandContext) {
+        for s in inbox {
+            match s {
+                InputSignal::Migrants { migrants, .. } => {
+                    fair_replace(&mut self.members, migrants, ctx.config.replace_rate);
+                }
+                InputSignal::ConflictDeltas { events, .. } => {
+                    let rho = ctx.config.rho(m);
                     for e in events {
                         self.recorder.penalize(e, rho);
                     }
                 }
-                Signal::Stop => stop = true,
-                Signal::PlanFound { .. } | Signal::Bound { .. } => {}
+                InputSignal::Bound { value } => {
+                    ctx.live_bound.offer(value);
+                }
+                InputSignal::Stop => self.stopped = true,
             }
         }
-        stop
     }
 
-    /// Everything after the local searches of generation `generation` (1-based): fitness,
-    /// plans, conflicts, migration, and the global search that replaces each member by its
-    /// offspring. `results[i]` belongs to `members[i]`.
-    pub fn finish_generation(
+    /// Decides how each member is evaluated, and runs the searches (in parallel when the
+    /// context says so). Only earlier generations' memo entries are read.
+    fn evaluate(
         &mut self,
-        generation: usize,
-        results: &[LocalResult],
-        task: &GroundTask,
-        space: &ActionSpace,
-        config: &PlahxConfig,
-        link: &dyn IslandLink,
-    ) -> GenerationSummary {
-        let mut summary = GenerationSummary::default();
-        for (i, r) in results.iter().enumerate() {
-            self.members[i].fitness = r.fitness;
-            if let Some((plan, cost)) = &r.plan {
-                // The precondition and goal tests of the paper's plan evaluation.
-                let valid = task
-                    .simulate(plan)
-                    .map(|end| task.is_goal(&end))
-                    .unwrap_or(false);
-                if valid {
-                    summary.plans += 1;
-                    link.publish(
-                        self.id,
-                        Signal::PlanFound {
-                            from: self.id,
-                            individual: i as u32,
-                            generation: generation as u32,
-                            cost: *cost,
-                            plan: plan.clone(),
-                        },
-                    );
-                } else {
-                    tracing::error!(
-                        island = self.id,
-                        individual = i,
-                        "local search returned an invalid plan; discarded"
-                    );
-                }
-            }
+        ctx: &IslandContext,
+        step: &GenerationStep,
+        deadline: Option<Instant>,
+    ) -> (Vec<Verdict>, Vec<LocalResult>) {
+        let mut verdicts = Vec::with_capacity(self.members.len());
+        let mut jobs: Vec<(u64, Vec<u32>)> = Vec::new();
+        let mut first: FxHashMap<u64, usize> = FxHashMap::default();
+        for member in &self.members {
+            let subspace = ctx.space.subspace(&member.genome);
+            let key = subspace_key(&subspace);
+            let verdict = if self.stopped {
+                Verdict::Skipped
+            } else if let Some(f) = self.memo.answer(key, step.bound) {
+                Verdict::Memo(f)
+            } else if let Some(&j) = first.get(&key) {
+                Verdict::Duplicate(j)
+            } else {
+                first.insert(key, jobs.len());
+                jobs.push((key, subspace));
+                Verdict::Searched(jobs.len() - 1)
+            };
+            verdicts.push(verdict);
         }
-        if config.conflicts == ConflictMode::Search {
-            let events: Vec<ConflictEvent> = results
-                .iter()
-                .flat_map(|r| r.events.iter().copied())
-                .collect();
-            let rho = config.rho(generation);
-            for &e in &events {
-                self.recorder.penalize(e, rho);
+        let stopping =
+            || ctx.cancel.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d);
+        let search = |(_, subspace): &(u64, Vec<u32>)| -> Option<LocalResult> {
+            if stopping() {
+                return None;
             }
-            summary.conflicts = events.len();
-            if config.islands > 1 && !events.is_empty() {
-                link.publish(
-                    self.id,
-                    Signal::ConflictDeltas {
-                        from: self.id,
-                        generation: generation as u32,
-                        events,
+            let own;
+            let bound = match ctx.config.bound_sharing {
+                BoundSharing::Generation => {
+                    own = SharedBound::new(step.bound);
+                    &own
+                }
+                BoundSharing::Immediate => {
+                    ctx.live_bound.offer(step.bound);
+                    &ctx.live_bound
+                }
+            };
+            let limits = LocalLimits {
+                expansions: ctx.config.local_expansions,
+                time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
+                cancel: ctx.cancel.clone(),
+                observe_conflicts: ctx.config.conflicts == ConflictMode::Search,
+            };
+            Some(local_search(ctx.task, subspace, bound, &limits))
+        };
+        let results: Vec<Option<LocalResult>> = if ctx.parallel {
+            jobs.par_iter().map(search).collect()
+        } else {
+            jobs.iter().map(search).collect()
+        };
+        // A search stopped from outside says nothing about its subspace: its members count
+        // as skipped, and the memo does not keep it.
+        let mut searches = Vec::with_capacity(results.len());
+        let mut done = vec![false; results.len()];
+        for (j, r) in results.into_iter().enumerate() {
+            let r = match r {
+                Some(r) if !r.interrupted => r,
+                _ => {
+                    searches.push(LocalResult::default());
+                    continue;
+                }
+            };
+            done[j] = true;
+            if r.stats.expanded > 0 || r.plan.is_some() || r.fitness.score == u32::MAX {
+                self.memo.insert(
+                    jobs[j].0,
+                    MemoEntry {
+                        bound: step.bound,
+                        fitness: r.fitness,
                     },
                 );
             }
+            searches.push(r);
         }
-        if config.islands > 1 && generation % config.migrate_every == 0 {
-            let mut order: Vec<usize> = (0..self.members.len()).collect();
-            order.sort_by_key(|&i| (self.members[i].fitness, i));
-            let migrants = order
-                .iter()
-                .take(config.migrants)
-                .map(|&i| Migrant {
-                    genome: self.members[i].genome.clone(),
-                    fitness: self.members[i].fitness,
-                })
-                .collect();
-            link.publish(
-                self.id,
-                Signal::Migrants {
-                    from: self.id,
-                    generation: generation as u32,
-                    migrants,
-                },
-            );
+        for v in verdicts.iter_mut() {
+            if let Verdict::Searched(j) | Verdict::Duplicate(j) = *v {
+                if !done[j] {
+                    *v = Verdict::Skipped;
+                }
+            }
         }
-        let p_mut = config.mutation_probability(generation);
+        (verdicts, searches)
+    }
+
+    /// The global search: each member is replaced by its offspring with a random partner.
+    fn vary(&mut self, ctx: &IslandContext, m: usize) {
+        let p_mut = ctx.config.mutation_probability(m);
         let n = self.members.len();
         let offspring: Vec<Member> = (0..n)
             .map(|i| {
@@ -187,13 +393,13 @@ impl Island {
                 } else {
                     i
                 };
-                let genome = space.offspring(
+                let genome = ctx.space.offspring(
                     &self.members[i].genome,
                     &self.members[j].genome,
                     &self.recorder,
                     p_mut,
                     &mut self.rng,
-                    &mut self.membership,
+                    &mut self.scratch.0,
                 );
                 Member {
                     genome,
@@ -202,6 +408,5 @@ impl Island {
             })
             .collect();
         self.members = offspring;
-        summary
     }
 }

@@ -8,6 +8,7 @@ use crate::search::{astar, Outcome, SearchOptions, SearchStats, SearchTask, Shar
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+use std::time::Duration;
 
 /// How good a subspace proved to be; lower is better. Ordered: solved before unsolved, then
 /// by plan cost (solved) or by the lowest h reached (unsolved), then by subspace size.
@@ -17,6 +18,12 @@ pub struct Fitness {
     /// Plan cost if solved, else the lowest h the search reached (u32::MAX: a dead end).
     pub score: u32,
     pub subspace: u32,
+}
+
+impl Default for Fitness {
+    fn default() -> Self {
+        Fitness::UNKNOWN
+    }
 }
 
 impl Fitness {
@@ -29,40 +36,64 @@ impl Fitness {
 }
 
 /// The result of one local search.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct LocalResult {
     /// A plan (global action indices) and its cost, if the subspace holds one under the bound.
     pub plan: Option<(Vec<u32>, u32)>,
     pub fitness: Fitness,
     pub subspace_size: usize,
     pub stats: SearchStats,
-    /// Set when the memo answered instead of a search.
-    pub memoised: bool,
-    /// Set when the search was not run because the run was already stopping.
-    pub skipped: bool,
+    /// Stopped from outside (Ctrl-C, the run's clock): the result says nothing about the
+    /// subspace.
+    pub interrupted: bool,
     /// Precondition conflicts the search observed (empty when the recorder is off).
     pub events: Vec<ConflictEvent>,
 }
 
-/// Runs A* + hFF restricted to `subspace` (global action indices, ascending); with
-/// `observe_conflicts`, also reports the precondition conflicts it met.
+/// The limits and switches of one local search.
+#[derive(Clone, Debug)]
+pub struct LocalLimits {
+    /// Expansion budget.
+    pub expansions: u64,
+    /// Wall-clock time left in the run.
+    pub time: Option<Duration>,
+    /// Set from outside to stop at once.
+    pub cancel: Arc<AtomicBool>,
+    /// Report the precondition conflicts met.
+    pub observe_conflicts: bool,
+}
+
+/// Runs A* + hFF restricted to `subspace` (global action indices, ascending) under `bound`.
+///
+/// ```
+/// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// use plahx_core::plahx::{local_search, LocalLimits};
+/// use plahx_core::search::SharedBound;
+/// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
+/// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b c)) (:goal (at c)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let limits = LocalLimits { expansions: 100, time: None, cancel: Default::default(), observe_conflicts: false };
+/// let all: Vec<u32> = (0..g.actions.len() as u32).collect();
+/// assert_eq!(local_search(&g, &all, &SharedBound::unbounded(), &limits).fitness.score, 2);
+/// assert!(local_search(&g, &all, &SharedBound::new(2), &limits).plan.is_none()); // f ≥ f_global pruned
+/// ```
 pub fn local_search(
     task: &GroundTask,
     subspace: &[u32],
     bound: &SharedBound,
-    expansions: u64,
-    cancel: &Arc<AtomicBool>,
-    observe_conflicts: bool,
+    limits: &LocalLimits,
 ) -> LocalResult {
     let view = SearchTask::restricted(task, subspace);
     let mut h = FfHeuristic::new(&view);
+    let observe_conflicts = limits.observe_conflicts;
     let options = SearchOptions {
         limits: crate::search::Limits {
-            expansions: Some(expansions),
+            expansions: Some(limits.expansions),
+            time: limits.time,
             ..Default::default()
         },
         bound: Some(bound.clone()),
-        cancel: Some(cancel.clone()),
+        cancel: Some(limits.cancel.clone()),
         preferred_operators: false,
         record_expanded_ops: observe_conflicts,
     };
@@ -87,9 +118,11 @@ pub fn local_search(
         plan,
         fitness,
         subspace_size: subspace.len(),
+        interrupted: matches!(
+            r.outcome,
+            Outcome::Cancelled | Outcome::Limit(crate::search::LimitKind::Time)
+        ),
         stats: r.stats,
-        memoised: false,
-        skipped: false,
         events,
     }
 }

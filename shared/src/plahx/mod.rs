@@ -2,32 +2,57 @@
 //! A* + hFF under a shared bound f_global, evolved by union, compatibility-guided sampling and
 //! mutation (the paper's "Phase 2: Planning Stage"; DESIGN.md maps every symbol to code).
 //!
+//! The modules, from the inside out:
 //! - [`config`]: Table 5's parameters and this implementation's additions;
 //! - [`genome`]: the encoding x^(i), critical actions, and the global-search operators;
 //! - [`conflicts`]: the conflict recorder w(a, a') and its penalty;
 //! - [`local`]: the local A* in a subspace and the conflict observation;
-//! - [`island`]: a sub-population evolving one generation at a time;
-//! - [`exchange`]: the signals between islands and the link they travel through;
-//! - [`run`]: the in-process coordinator (archive, f_global, termination, fallback).
+//! - [`memo`]: subspaces already searched;
+//! - [`signal`]: what an island receives ([`InputSignal`]) and sends ([`OutputSignal`]);
+//! - [`island`]: a sub-population that runs one generation at a time, serialisable;
+//! - [`topology`], [`migration`]: where migrants go, which are sent, which they replace, and
+//!   the log of their journeys;
+//! - [`archipelago`]: the coordinator's view of the islands (in-process implementation here,
+//!   the cluster's in `plahx-coordinator`);
+//! - [`driver`]: archive Π*, f_global, termination, fallback and polishing over any
+//!   archipelago;
+//! - [`report`]: what a run returns;
+//! - [`error`]: the typed errors.
 
+pub mod archipelago;
 pub mod config;
 pub mod conflicts;
-pub mod exchange;
+pub mod driver;
+pub mod error;
 pub mod genome;
 pub mod island;
 pub mod local;
-pub mod run;
+pub mod memo;
+pub mod migration;
+pub mod report;
+pub mod signal;
+pub mod topology;
 
+pub use archipelago::{island_sizes, Archipelago, LocalArchipelago};
 pub use config::{BoundSharing, ConflictMode, PlahxConfig, SubspaceLimit};
 pub use conflicts::{ConflictEvent, ConflictRecorder};
-pub use exchange::{InProcessHub, IslandId, IslandLink, Migrant, Signal};
+pub use driver::{run, Driver};
+pub use error::{ErrorClass, PlahxError};
 pub use genome::{weighted_sample, ActionSpace};
-pub use island::{Island, Member};
-pub use local::{local_search, search_conflicts, Fitness, LocalResult};
-pub use run::{
-    process_cpu_seconds, run, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits,
-    StopReason,
+pub use island::{Island, IslandContext, Member};
+pub use local::{local_search, search_conflicts, Fitness, LocalLimits, LocalResult};
+pub use memo::{subspace_key, Memo, MemoEntry};
+pub use migration::{
+    fair_replace, genome_hash, select_best, MigrationMode, MigrationRecord, Router,
 };
+pub use report::{
+    process_cpu_seconds, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits, StopReason,
+};
+pub use signal::{
+    GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, Mailbox, Migrant,
+    OutputSignal,
+};
+pub use topology::Topology;
 
 #[cfg(test)]
 mod tests;

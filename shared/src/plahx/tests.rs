@@ -345,47 +345,282 @@ fn islands_exchange_migrants_and_conflicts() {
         migrate_every: 1,
         ..PlahxConfig::default()
     };
-    let space = ActionSpace::new(&g, g.actions.len() / 2);
-    let hub = InProcessHub::new(2);
-    let mut a = Island::new(0, 2, &space, &config);
-    let mut b = Island::new(1, 2, &space, &config);
+    let ctx = IslandContext::new(&g, &config);
+    let mut a = Island::new(0, 2, &ctx);
+    let b = Island::new(1, 2, &ctx);
     assert_ne!(
         a.members[0].genome, b.members[0].genome,
         "islands draw from different streams"
     );
-    let results: Vec<LocalResult> = a
-        .members
+    let step = GenerationStep {
+        generation: 1,
+        bound: u32::MAX,
+        time_left: None,
+    };
+    let report = a.evolve(&ctx, &step, Vec::new());
+    let emigrants = report
+        .outputs
         .iter()
-        .map(|m| {
-            local_search(
-                &g,
-                &space.subspace(&m.genome),
-                &crate::search::SharedBound::unbounded(),
-                1000,
-                &Default::default(),
-                true,
-            )
+        .find_map(|o| match o {
+            OutputSignal::Migrants { migrants, .. } => Some(migrants.clone()),
+            _ => None,
         })
-        .collect();
-    a.finish_generation(1, &results, &g, &space, &config, &hub);
-    let inbox = hub.collect(1);
+        .expect("migrate_every = 1 sends every generation");
+    assert_eq!(emigrants.len(), config.migrants);
+    let mut router = Router::new(Topology::Ring, MigrationMode::P2p, 2);
+    for o in report.outputs {
+        match o {
+            OutputSignal::Migrants {
+                generation,
+                migrants,
+            } => router.migrants(0, generation, migrants),
+            OutputSignal::ConflictDeltas { generation, events } => {
+                router.conflict_deltas(0, generation, events)
+            }
+            OutputSignal::PlanFound { .. } => {}
+        }
+    }
+    let mut mail = router.take_mail();
+    assert!(!mail.contains_key(&0), "nothing goes back to the sender");
+    let inbox = mail.remove(&1).unwrap();
     assert!(inbox
         .iter()
-        .any(|s| matches!(s, Signal::Migrants { from: 0, .. })));
+        .any(|s| matches!(s, InputSignal::Migrants { from: 0, .. })));
+    assert_eq!(router.log().len(), emigrants.len());
+    assert_eq!(router.log()[0].destination, 1);
+    assert_eq!(
+        router.log()[0].genome_hash,
+        genome_hash(&emigrants[0].genome)
+    );
+    // Island 1 has not searched: its members' fitness is unknown, so a searched migrant is
+    // better and replaces one of them.
+    let mut b2 = b.clone();
+    let before = b2.recorder.conflicted_pairs();
     let deltas = inbox
         .iter()
-        .any(|s| matches!(s, Signal::ConflictDeltas { from: 0, .. }));
-    let before = b.recorder.conflicted_pairs();
-    let best = a.members.iter().map(|m| m.fitness).min().unwrap();
-    b.absorb(inbox, 2, &config);
-    assert!(
-        b.members.iter().any(|m| m.fitness == best),
-        "a migrant replaced the worst member"
+        .any(|s| matches!(s, InputSignal::ConflictDeltas { .. }));
+    b2.evolve(
+        &ctx,
+        &GenerationStep {
+            generation: 2,
+            ..step
+        },
+        inbox,
     );
     if deltas {
-        assert!(b.recorder.conflicted_pairs() > before);
+        assert!(b2.recorder.conflicted_pairs() > before);
     }
-    assert!(hub.collect(0).is_empty(), "nothing goes back to the sender");
+}
+
+/// Islands spread over several archipelagos, as over several workers: each holds some of
+/// the islands; together they run the same generation.
+struct Spread<'c, 't> {
+    parts: Vec<LocalArchipelago<'c, 't>>,
+    /// After this generation every island is snapshotted and restored into fresh
+    /// archipelagos regrouped differently (a worker lost and its islands moved).
+    move_after: Option<u32>,
+    ctx: &'c IslandContext<'t>,
+}
+
+impl Archipelago for Spread<'_, '_> {
+    fn island_ids(&self) -> Vec<IslandId> {
+        let mut ids: Vec<IslandId> = self.parts.iter().flat_map(|p| p.island_ids()).collect();
+        ids.sort_unstable();
+        ids
+    }
+
+    fn evolve(
+        &mut self,
+        step: &GenerationStep,
+        mut mail: Mailbox,
+    ) -> Result<Vec<IslandReport>, PlahxError> {
+        let mut reports = Vec::new();
+        for part in &mut self.parts {
+            let mine: Mailbox = part
+                .island_ids()
+                .into_iter()
+                .filter_map(|id| mail.remove(&id).map(|m| (id, m)))
+                .collect();
+            reports.extend(part.evolve(step, mine)?);
+        }
+        if self.move_after == Some(step.generation) {
+            let snapshots: Vec<Vec<u8>> = std::mem::take(&mut self.parts)
+                .into_iter()
+                .flat_map(|p| p.into_islands())
+                .map(|i| i.snapshot())
+                .collect();
+            let restored: Vec<Island> = snapshots
+                .iter()
+                .map(|b| Island::restore(b, self.ctx).unwrap())
+                .collect();
+            let (odd, even): (Vec<Island>, Vec<Island>) =
+                restored.into_iter().partition(|i| i.id % 2 == 1);
+            self.parts = vec![
+                LocalArchipelago::with_islands(self.ctx, odd).unwrap(),
+                LocalArchipelago::with_islands(self.ctx, even).unwrap(),
+            ];
+        }
+        reports.sort_by_key(|r| r.island);
+        Ok(reports)
+    }
+}
+
+fn untimed(mut r: PlahxReport) -> String {
+    r.cpu_seconds = 0.0;
+    r.seconds = 0.0;
+    r.f_global.iter_mut().for_each(|p| p.seconds = 0.0);
+    r.archive.iter_mut().for_each(|a| a.seconds = 0.0);
+    serde_json::to_string(&r).unwrap()
+}
+
+#[test]
+fn where_islands_live_does_not_change_the_run() {
+    let (_, g) = task(BLOCKS, &blocks_problem(5));
+    let config = PlahxConfig {
+        seed: 7,
+        islands: 4,
+        population: 12,
+        generations: 12,
+        stop_after: 50,
+        migrate_every: 2,
+        polish_expansions: 0,
+        ..PlahxConfig::default()
+    };
+    let whole = untimed(run(&g, &config, &RunLimits::default()).unwrap());
+    let ctx = IslandContext::new(&g, &config);
+    for move_after in [None, Some(5)] {
+        let all = LocalArchipelago::new(&ctx).unwrap().into_islands();
+        let (low, high): (Vec<Island>, Vec<Island>) = all.into_iter().partition(|i| i.id < 1);
+        let mut spread = Spread {
+            parts: vec![
+                LocalArchipelago::with_islands(&ctx, high).unwrap(),
+                LocalArchipelago::with_islands(&ctx, low).unwrap(),
+            ],
+            move_after,
+            ctx: &ctx,
+        };
+        let r = Driver::new(&g, &config, &RunLimits::default())
+            .run(&mut spread)
+            .unwrap();
+        assert!(!r.migrations.is_empty(), "the run migrates");
+        assert_eq!(untimed(r), whole, "moved after {move_after:?}");
+    }
+}
+
+/// An archipelago that reports a plan no island could have found.
+struct Liar;
+
+impl Archipelago for Liar {
+    fn island_ids(&self) -> Vec<IslandId> {
+        vec![0]
+    }
+    fn evolve(
+        &mut self,
+        step: &GenerationStep,
+        _mail: Mailbox,
+    ) -> Result<Vec<IslandReport>, PlahxError> {
+        Ok(vec![IslandReport {
+            island: 0,
+            generation: step.generation,
+            outputs: vec![
+                OutputSignal::PlanFound {
+                    individual: 0,
+                    generation: step.generation,
+                    cost: 1,
+                    plan: vec![0],
+                },
+                OutputSignal::PlanFound {
+                    individual: 1,
+                    generation: step.generation,
+                    cost: 1,
+                    plan: vec![u32::MAX],
+                },
+            ],
+            stats: GenerationStats::default(),
+        }])
+    }
+}
+
+#[test]
+fn the_driver_archives_no_plan_it_cannot_validate() {
+    let (_, g) = task(BLOCKS, &blocks_problem(4));
+    let config = PlahxConfig {
+        generations: 3,
+        fallback: false,
+        polish_expansions: 0,
+        ..PlahxConfig::default()
+    };
+    let r = Driver::new(&g, &config, &RunLimits::default())
+        .run(&mut Liar)
+        .unwrap();
+    assert!(r.archive.is_empty() && r.plan.is_none());
+    assert_eq!(r.rejected_plans, 6, "two lies in each of 3 generations");
+}
+
+#[test]
+fn an_archipelago_must_report_every_island() {
+    struct Silent;
+    impl Archipelago for Silent {
+        fn island_ids(&self) -> Vec<IslandId> {
+            vec![0, 1]
+        }
+        fn evolve(
+            &mut self,
+            _: &GenerationStep,
+            _: Mailbox,
+        ) -> Result<Vec<IslandReport>, PlahxError> {
+            Ok(Vec::new())
+        }
+    }
+    let (_, g) = task(BLOCKS, &blocks_problem(3));
+    let config = PlahxConfig::default();
+    let err = Driver::new(&g, &config, &RunLimits::default())
+        .run(&mut Silent)
+        .unwrap_err();
+    assert!(matches!(err, PlahxError::Island { island: 0, .. }), "{err}");
+}
+
+#[test]
+fn snapshots_reject_foreign_tasks() {
+    let (_, big) = task(BLOCKS, &blocks_problem(5));
+    let (_, small) = task(BLOCKS, &blocks_problem(3));
+    let config = PlahxConfig::default();
+    let big_ctx = IslandContext::new(&big, &config);
+    let small_ctx = IslandContext::new(&small, &config);
+    let island = Island::new(0, 20, &big_ctx);
+    let bytes = island.snapshot();
+    assert!(Island::restore(&bytes, &small_ctx).is_err());
+    assert!(matches!(
+        Island::restore(&bytes[..bytes.len() / 2], &big_ctx),
+        Err(PlahxError::Snapshot(_))
+    ));
+}
+
+#[test]
+fn topology_and_migration_policy() {
+    let migrant = |g: u32| Migrant {
+        genome: vec![g],
+        fitness: Fitness::UNKNOWN,
+    };
+    let mut broadcast = Router::new(Topology::Full, MigrationMode::Broadcast, 4);
+    broadcast.migrants(2, 5, vec![migrant(1), migrant(2)]);
+    let mail = broadcast.take_mail();
+    assert_eq!(mail.keys().copied().collect::<Vec<_>>(), vec![0, 1, 3]);
+    assert_eq!(broadcast.log().len(), 6, "two migrants to three islands");
+    let edges = Topology::Edges(vec![(0, 3), (3, 0)]);
+    assert!(edges.check(4).is_ok());
+    assert!(Topology::Edges(vec![(0, 4)]).check(4).is_err());
+    assert!(Topology::Edges(vec![(1, 1)]).check(4).is_err());
+    let config = PlahxConfig::from_toml(
+        "islands = 2\npopulation = 4\ntopology = { edges = [[0, 1]] }\nmigration = \"broadcast\"",
+    )
+    .unwrap();
+    assert_eq!(config.topology, Topology::Edges(vec![(0, 1)]));
+    assert_eq!(config.migration, MigrationMode::Broadcast);
+    assert!(
+        PlahxConfig::from_toml("islands = 2\npopulation = 4\ntopology = { edges = [[0, 2]] }")
+            .is_err()
+    );
 }
 
 #[test]
@@ -406,11 +641,11 @@ fn config_file_round_trip_and_errors() {
         SubspaceLimit::default()
     );
     let err = PlahxConfig::from_toml("islands = 30").unwrap_err();
-    assert!(err.contains("islands"), "{err}");
+    assert!(err.to_string().contains("islands"), "{err}");
     let err = PlahxConfig::from_toml("tau = -1.0").unwrap_err();
-    assert!(err.contains("tau"), "{err}");
+    assert!(err.to_string().contains("tau"), "{err}");
     let err = PlahxConfig::from_toml("population = \"many\"").unwrap_err();
-    assert!(err.contains("population"), "{err}");
+    assert!(err.to_string().contains("population"), "{err}");
 }
 
 #[test]

@@ -1,0 +1,387 @@
+//! The coordinator's role, the same in one process and in the cluster: the archive Π*,
+//! f_global, routing, termination, then the fallback and polishing searches. It drives any
+//! [`Archipelago`] in lockstep: generation m starts with the bound as it stood when m − 1
+//! ended and with the mail routed at that barrier, so a run depends only on its seed and
+//! configuration, not on threads, processes or where each island lives.
+//!
+//! Islands are not trusted: every plan they report is re-simulated on the ground task, and
+//! its cost recomputed, before it enters the archive.
+
+use super::archipelago::{Archipelago, LocalArchipelago};
+use super::config::PlahxConfig;
+use super::error::PlahxError;
+use super::island::IslandContext;
+use super::migration::Router;
+use super::report::{
+    process_cpu_seconds, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits, StopReason,
+};
+use super::signal::{GenerationStats, GenerationStep, IslandId, IslandReport, OutputSignal};
+use crate::ground::GroundTask;
+use crate::heuristic::{FfHeuristic, Heuristic, LmCut};
+use crate::search::{astar, Limits, Outcome, SearchOptions, SearchResult, SearchTask, SharedBound};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Runs PLAHX on a ground task, every island in this process.
+///
+/// ```
+/// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// use plahx_core::plahx::{run, PlahxConfig, RunLimits};
+/// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
+/// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c d) (:init (at a) (link a b) (link b c) (link c d) (link b a) (link c b)) (:goal (at d)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let report = run(&g, &PlahxConfig::default(), &RunLimits::default()).unwrap();
+/// assert_eq!(report.cost, Some(3));
+/// ```
+pub fn run(
+    task: &GroundTask,
+    config: &PlahxConfig,
+    limits: &RunLimits,
+) -> Result<PlahxReport, PlahxError> {
+    config.check()?;
+    let cancel = limits.cancel.clone().unwrap_or_default();
+    let ctx = IslandContext::new(task, config).with_cancel(cancel);
+    let mut islands = LocalArchipelago::new(&ctx)?;
+    Driver::new(task, config, limits).run(&mut islands)
+}
+
+/// The coordinator's state for one run.
+pub struct Driver<'t> {
+    task: &'t GroundTask,
+    config: &'t PlahxConfig,
+    started: Instant,
+    cpu_started: f64,
+    deadline: Option<Instant>,
+    cancel: Arc<AtomicBool>,
+    router: Router,
+    /// LM-cut of s_I over all actions: no plan is cheaper.
+    lower_bound: Option<u32>,
+    report: PlahxReport,
+    totals: GenerationStats,
+}
+
+impl<'t> Driver<'t> {
+    pub fn new(task: &'t GroundTask, config: &'t PlahxConfig, limits: &RunLimits) -> Driver<'t> {
+        let started = Instant::now();
+        let l_max = config.max_subspace.resolve(task.actions.len());
+        let space = super::genome::ActionSpace::new(task, l_max);
+        let lower_bound = if config.stop_at_optimum && task.unsolvable.is_none() {
+            let view = SearchTask::new(task);
+            LmCut::new(&view).evaluate(&view.initial_state())
+        } else {
+            None
+        };
+        Driver {
+            task,
+            config,
+            started,
+            cpu_started: process_cpu_seconds(),
+            deadline: limits.time.map(|t| started + t),
+            cancel: limits.cancel.clone().unwrap_or_default(),
+            router: Router::new(
+                config.topology.clone(),
+                config.migration,
+                config.islands as u32,
+            ),
+            lower_bound,
+            report: PlahxReport::empty(task, config, &space, lower_bound),
+            totals: GenerationStats::default(),
+        }
+    }
+
+    /// The whole run: population phase, then fallback and polishing as configured.
+    pub fn run(mut self, islands: &mut dyn Archipelago) -> Result<PlahxReport, PlahxError> {
+        if self.task.unsolvable.is_none() {
+            self.report.stop_reason = self.population_phase(islands)?;
+        }
+        self.summarise_population();
+        self.fall_back();
+        self.polish();
+        Ok(self.finish())
+    }
+
+    /// f_global: the cost of the best archived plan.
+    pub fn bound(&self) -> u32 {
+        self.report
+            .archive
+            .iter()
+            .map(|a| a.cost)
+            .min()
+            .unwrap_or(u32::MAX)
+    }
+
+    fn population_phase(
+        &mut self,
+        islands: &mut dyn Archipelago,
+    ) -> Result<StopReason, PlahxError> {
+        for generation in 1..=self.config.generations as u32 {
+            if let Some(stop) = self.interrupted() {
+                return Ok(stop);
+            }
+            self.report.generations = generation as usize;
+            let step = GenerationStep {
+                generation,
+                bound: self.bound(),
+                time_left: self
+                    .deadline
+                    .map(|d| d.saturating_duration_since(Instant::now())),
+            };
+            let reports = islands.evolve(&step, self.router.take_mail())?;
+            self.absorb(generation, reports, &islands.island_ids())?;
+            if let Some(stop) = self.stop_after_generation() {
+                return Ok(stop);
+            }
+        }
+        Ok(StopReason::Generations)
+    }
+
+    /// Ctrl-C or the clock.
+    fn interrupted(&self) -> Option<StopReason> {
+        if self.cancel.load(Ordering::Relaxed) {
+            Some(StopReason::Cancelled)
+        } else if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            Some(StopReason::TimeLimit)
+        } else {
+            None
+        }
+    }
+
+    fn stop_after_generation(&self) -> Option<StopReason> {
+        let best = self.bound();
+        if self.report.archive.len() >= self.config.stop_after {
+            return Some(StopReason::ArchiveFull);
+        }
+        if self.lower_bound.is_some_and(|lb| best <= lb) {
+            return Some(StopReason::Optimal);
+        }
+        if let Some(stop) = self.interrupted() {
+            return Some(stop);
+        }
+        let budget = self.config.population_expansions;
+        if budget > 0 && self.totals.expanded >= budget {
+            return Some(StopReason::Effort);
+        }
+        None
+    }
+
+    /// Takes one generation's reports: statistics, plans into the archive, signals routed.
+    fn absorb(
+        &mut self,
+        generation: u32,
+        mut reports: Vec<IslandReport>,
+        ids: &[IslandId],
+    ) -> Result<(), PlahxError> {
+        reports.sort_by_key(|r| r.island);
+        if let Some(missing) = ids
+            .iter()
+            .find(|&&id| reports.binary_search_by_key(&id, |r| r.island).is_err())
+        {
+            return Err(PlahxError::Island {
+                island: *missing,
+                reason: format!("no report for generation {generation}"),
+            });
+        }
+        for r in reports {
+            self.totals.absorb(&r.stats);
+            for out in r.outputs {
+                match out {
+                    OutputSignal::PlanFound {
+                        individual,
+                        generation,
+                        plan,
+                        ..
+                    } => self.archive_population_plan(r.island, individual, generation, plan),
+                    OutputSignal::Migrants {
+                        generation,
+                        migrants,
+                    } => self.router.migrants(r.island, generation, migrants),
+                    OutputSignal::ConflictDeltas { generation, events } => {
+                        self.router.conflict_deltas(r.island, generation, events)
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Archives a plan an island reported, after checking it on the ground task.
+    fn archive_population_plan(
+        &mut self,
+        island: IslandId,
+        individual: u32,
+        generation: u32,
+        plan: Vec<u32>,
+    ) {
+        let Some(cost) = self.checked_cost(&plan) else {
+            tracing::error!(
+                island,
+                individual,
+                generation,
+                "island reported an invalid plan; rejected"
+            );
+            self.report.rejected_plans += 1;
+            return;
+        };
+        let source = PlanSource::Population {
+            island,
+            individual,
+            generation,
+        };
+        self.archive(plan, cost, source, generation);
+    }
+
+    /// The plan's cost if it is executable from s_I and reaches the goal.
+    fn checked_cost(&self, plan: &[u32]) -> Option<u32> {
+        if plan.iter().any(|&a| a as usize >= self.task.actions.len()) {
+            return None;
+        }
+        let end = self.task.simulate(plan).ok()?;
+        if !self.task.is_goal(&end) {
+            return None;
+        }
+        Some(
+            plan.iter()
+                .map(|&a| self.task.actions[a as usize].cost)
+                .fold(0u32, u32::saturating_add),
+        )
+    }
+
+    /// Adds a plan to Π* unless it is there already; a cheaper plan lowers f_global.
+    fn archive(&mut self, plan: Vec<u32>, cost: u32, source: PlanSource, generation: u32) {
+        if self.report.archive.iter().any(|a| a.plan == plan) {
+            return;
+        }
+        let seconds = self.started.elapsed().as_secs_f64();
+        if cost < self.bound() {
+            self.report.f_global.push(BoundPoint {
+                seconds,
+                generation,
+                value: cost,
+            });
+        }
+        self.report.archive.push(ArchivedPlan {
+            plan,
+            cost,
+            source,
+            seconds,
+        });
+    }
+
+    fn summarise_population(&mut self) {
+        let (t, r) = (&self.totals, &mut self.report);
+        r.local_searches = t.searched as usize;
+        r.local_searches_memoised = t.memoised as usize;
+        r.local_searches_skipped = t.skipped as usize;
+        r.expansions = t.expanded;
+        r.generated = t.generated;
+        r.evaluated = t.evaluated;
+        r.genome_length_max = t.genome_len_max as usize;
+        r.subspace_max = t.subspace_max as usize;
+        r.conflicted_pairs = t.conflicted_pairs as usize;
+        if t.searched > 0 {
+            let n = t.searched as f64;
+            r.genome_length_mean = t.genome_len_sum as f64 / n;
+            r.subspace_mean = t.subspace_sum as f64 / n;
+            r.effective_space_mean = t.effective_sum as f64 / n;
+        }
+        if r.subspace_max > 0 {
+            r.pscr = self.task.actions.len() as f64
+                / (self.config.population as f64 * r.subspace_max as f64);
+        }
+    }
+
+    /// The fallback completes the method when the population phase found nothing; a run
+    /// stopped by the clock or Ctrl-C has no time left for it.
+    fn fall_back(&mut self) {
+        let may = matches!(
+            self.report.stop_reason,
+            StopReason::Generations | StopReason::Effort
+        );
+        if !(self.report.archive.is_empty()
+            && self.config.fallback
+            && may
+            && self.task.unsolvable.is_none())
+        {
+            return;
+        }
+        self.report.fallback_used = true;
+        let r = self.full_search(None, None, PlanSource::Fallback);
+        self.report.fallback_expansions = r.stats.expanded;
+        match r.outcome {
+            Outcome::Limit(_) => self.report.stop_reason = StopReason::TimeLimit,
+            Outcome::Cancelled => self.report.stop_reason = StopReason::Cancelled,
+            Outcome::Exhausted => self.report.proved_unsolvable = true,
+            Outcome::Solved { .. } | Outcome::BoundExhausted => {}
+        }
+    }
+
+    /// One full-space A* that may only return a plan cheaper than the best archived one
+    /// (nodes with f ≥ that cost are pruned), within its own expansion budget.
+    fn polish(&mut self) {
+        let best = self.bound();
+        let proven = self.lower_bound.is_some_and(|lb| best <= lb);
+        let polishable = matches!(
+            self.report.stop_reason,
+            StopReason::ArchiveFull | StopReason::Generations | StopReason::Effort
+        ) && !self.report.fallback_used;
+        if best == u32::MAX || proven || !polishable || self.config.polish_expansions == 0 {
+            return;
+        }
+        let r = self.full_search(
+            Some(best),
+            Some(self.config.polish_expansions),
+            PlanSource::Polish,
+        );
+        self.report.polish_expansions = r.stats.expanded;
+        if r.outcome == Outcome::Cancelled {
+            self.report.stop_reason = StopReason::Cancelled;
+        }
+    }
+
+    /// A* + hFF over every action under an optional cost bound and expansion budget; a plan
+    /// found is archived with `source`.
+    fn full_search(
+        &mut self,
+        bound: Option<u32>,
+        expansions: Option<u64>,
+        source: PlanSource,
+    ) -> SearchResult {
+        let view = SearchTask::new(self.task);
+        let mut h = FfHeuristic::new(&view);
+        let options = SearchOptions {
+            limits: Limits {
+                time: self
+                    .deadline
+                    .map(|d| d.saturating_duration_since(Instant::now())),
+                expansions,
+                ..Default::default()
+            },
+            bound: bound.map(SharedBound::new),
+            cancel: Some(self.cancel.clone()),
+            ..SearchOptions::default()
+        };
+        let r = astar(&view, &mut h, &options);
+        self.report.generated += r.stats.generated;
+        self.report.evaluated += r.stats.evaluated;
+        if let Outcome::Solved { plan, cost } = &r.outcome {
+            let generation = self.report.generations as u32;
+            self.archive(plan.clone(), *cost, source, generation);
+        }
+        r
+    }
+
+    fn finish(mut self) -> PlahxReport {
+        let r = &mut self.report;
+        r.archive_size = r.archive.len();
+        if let Some(best) = r.archive.iter().min_by_key(|a| a.cost) {
+            r.plan = Some(best.plan.clone());
+            r.cost = Some(best.cost);
+            r.source = Some(best.source.clone());
+        }
+        r.migrations = self.router.into_log();
+        r.cpu_seconds = process_cpu_seconds() - self.cpu_started;
+        r.seconds = self.started.elapsed().as_secs_f64();
+        self.report
+    }
+}
