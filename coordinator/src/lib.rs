@@ -1,6 +1,200 @@
-//! The PLAHX coordinator (cluster mode): translation, grounding, f_global and the archive.
+//! The PLAHX coordinator: accepts jobs, grounds each task once, places its islands on the
+//! workers it has, owns f_global, the archive and termination (the same
+//! [`plahx_core::plahx::Driver`] as the in-process planner), validates every plan a worker
+//! reports, and journals jobs to its state directory.
 //!
-//! It owns what `plahx_core::plahx::run` owns in one process — the archive Π*, f_global and the
-//! termination test — and hands islands to worker processes over the gRPC schema of
-//! `plahx-proto`. The single-process planner (`plahx plan`) does not need this crate; the
-//! daemon is the next stage of work.
+//! Modules:
+//! - [`options`]: settings and the bind/token rules;
+//! - [`registry`]: the workers and how to reach them;
+//! - [`state`]: what the network tasks and the job drivers share;
+//! - [`service`]: the `Cluster` (workers) and `Jobs` (clients) gRPC services;
+//! - [`job`]: one job from submission to validated result;
+//! - [`archipelago`]: a job's islands on the workers, behind the core's `Archipelago` trait;
+//! - [`journal`]: the state directory.
+
+pub mod archipelago;
+pub mod job;
+pub mod journal;
+pub mod options;
+pub mod registry;
+pub mod service;
+pub mod state;
+
+pub use options::{check_bind, read_token, CoordinatorOptions};
+
+use plahx_proto::v1::{cluster_server::ClusterServer, jobs_server::JobsServer};
+use state::Shared;
+use std::future::Future;
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::time::Duration;
+use tonic::service::interceptor::InterceptedService;
+
+/// Why the coordinator could not start or stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error("{0}")]
+    Config(String),
+    #[error("cannot listen on {addr}: {source}")]
+    Bind {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("state directory {dir}: {source}")]
+    StateDir { dir: String, source: std::io::Error },
+    #[error("cannot write the ready file {file}: {source}")]
+    ReadyFile {
+        file: String,
+        source: std::io::Error,
+    },
+    #[error("gRPC server: {0}")]
+    Server(#[from] tonic::transport::Error),
+}
+
+/// This machine's identity for the shared-memory decision: the kernel's boot id and the
+/// host name (two containers on one kernel share the boot id but not necessarily /dev/shm,
+/// so the host name is part of it).
+pub fn host_id() -> String {
+    let boot = std::fs::read_to_string("/proc/sys/kernel/random/boot_id").unwrap_or_default();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    format!("{}@{}", boot.trim(), host.trim())
+}
+
+/// Whether this build can offer shared memory.
+pub fn shm_available() -> bool {
+    false
+}
+
+/// The shared-memory offer for a worker (service names under the cluster's prefix).
+pub fn shm_offer(shared: &Shared, worker: &str) -> plahx_proto::v1::ShmOffer {
+    let prefix = shared.options.shm_prefix.clone().unwrap_or_default();
+    plahx_proto::v1::ShmOffer {
+        to_worker: format!("{}/{worker}/down", shared.options.cluster),
+        to_coordinator: format!("{}/{worker}/up", shared.options.cluster),
+        prefix,
+        max_message_bytes: 0,
+    }
+}
+
+/// Opens the shared-memory link to a worker; generation messages to it go through the
+/// returned sender, and what it sends is handled like its gRPC messages.
+pub fn shm_link(
+    _shared: &Arc<Shared>,
+    _worker: &str,
+) -> Result<tokio::sync::mpsc::UnboundedSender<Vec<u8>>, String> {
+    Err("shared memory is not available in this build".into())
+}
+
+/// Checks the bearer token of every request.
+#[derive(Clone)]
+pub struct TokenCheck(Option<Arc<str>>);
+
+impl tonic::service::Interceptor for TokenCheck {
+    fn call(&mut self, request: tonic::Request<()>) -> Result<tonic::Request<()>, tonic::Status> {
+        let Some(token) = &self.0 else {
+            return Ok(request);
+        };
+        let given = request
+            .metadata()
+            .get("authorization")
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "));
+        if given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {
+            Ok(request)
+        } else {
+            tracing::warn!("request with a missing or wrong token rejected");
+            Err(tonic::Status::unauthenticated("missing or wrong token"))
+        }
+    }
+}
+
+fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+/// Runs the coordinator until `shutdown` resolves.
+pub async fn serve(
+    options: CoordinatorOptions,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), ServeError> {
+    check_bind(&options.listen, options.token.is_some()).map_err(ServeError::Config)?;
+    let journal = match &options.state_dir {
+        Some(dir) => Some(
+            journal::Journal::open(dir).map_err(|source| ServeError::StateDir {
+                dir: dir.display().to_string(),
+                source,
+            })?,
+        ),
+        None => None,
+    };
+    let listener = tokio::net::TcpListener::bind(options.listen)
+        .await
+        .map_err(|source| ServeError::Bind {
+            addr: options.listen,
+            source,
+        })?;
+    let bound = listener.local_addr().map_err(|source| ServeError::Bind {
+        addr: options.listen,
+        source,
+    })?;
+    let max = options.max_message_bytes;
+    let token = TokenCheck(options.token.clone().map(Arc::from));
+    let ready_file = options.ready_file.clone();
+    let shared = Arc::new(Shared::new(options, journal));
+    let cluster = ClusterServer::new(service::ClusterService {
+        shared: shared.clone(),
+    })
+    .max_decoding_message_size(max)
+    .max_encoding_message_size(max);
+    let jobs = JobsServer::new(service::JobsService {
+        shared: shared.clone(),
+    })
+    .max_decoding_message_size(max)
+    .max_encoding_message_size(max);
+    tokio::spawn(watch_leases(shared.clone()));
+    let server = tonic::transport::Server::builder()
+        .tcp_nodelay(true)
+        .http2_keepalive_interval(Some(Duration::from_secs(5)))
+        .http2_keepalive_timeout(Some(Duration::from_secs(10)))
+        .add_service(InterceptedService::new(cluster, token.clone()))
+        .add_service(InterceptedService::new(jobs, token));
+    tracing::info!(%bound, "coordinator listening");
+    if let Some(file) = &ready_file {
+        write_ready_file(file, &bound.to_string()).map_err(|source| ServeError::ReadyFile {
+            file: file.display().to_string(),
+            source,
+        })?;
+    }
+    let incoming = tokio_stream::wrappers::TcpListenerStream::new(listener);
+    server
+        .serve_with_incoming_shutdown(incoming, shutdown)
+        .await?;
+    Ok(())
+}
+
+/// Writes `text` to `path` atomically (a reader never sees half of it).
+pub fn write_ready_file(path: &std::path::Path, text: &str) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, format!("{text}\n"))?;
+    std::fs::rename(&tmp, path)
+}
+
+/// Declares lost the workers whose lease ran out, and forgets joins never attached.
+async fn watch_leases(shared: Arc<Shared>) {
+    let lease = shared.options.lease;
+    let mut tick = tokio::time::interval(Duration::from_millis(100));
+    loop {
+        tick.tick().await;
+        let expired = shared.registry().expired(lease);
+        for id in expired {
+            shared.worker_lost(
+                &id,
+                &format!("silent for more than {:.1} s", lease.as_secs_f64()),
+            );
+        }
+        let stale = shared.registry().stale_joins(Duration::from_secs(30));
+        for id in stale {
+            shared.registry().remove(&id);
+        }
+    }
+}

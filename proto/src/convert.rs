@@ -269,9 +269,15 @@ impl TryFrom<v1::IslandReport> for IslandReport {
     }
 }
 
-/// The wire step for `job_id`: a generation step and the mail of the islands it goes to.
-pub fn step_to_wire(job_id: &str, step: &GenerationStep, mail: Mailbox) -> v1::Step {
+/// The wire step for `job_id`: a generation step for `islands` and their mail.
+pub fn step_to_wire(
+    job_id: &str,
+    step: &GenerationStep,
+    islands: &[u32],
+    mail: Mailbox,
+) -> v1::Step {
     v1::Step {
+        islands: islands.to_vec(),
         job_id: job_id.to_string(),
         generation: step.generation,
         bound: step.bound,
@@ -286,18 +292,25 @@ pub fn step_to_wire(job_id: &str, step: &GenerationStep, mail: Mailbox) -> v1::S
     }
 }
 
-/// A wire step back as the core's step and mailbox.
-pub fn step_from_wire(s: v1::Step) -> Result<(GenerationStep, Mailbox), WireError> {
+/// A wire step back as the core's step and mailbox (the island list stays in `s.islands`).
+pub fn step_from_wire(s: &v1::Step) -> Result<(GenerationStep, Mailbox), WireError> {
     let step = GenerationStep {
         generation: s.generation,
         bound: s.bound,
         time_left: s.time_left_ms.map(Duration::from_millis),
     };
     let mut mail = Mailbox::new();
-    for m in s.mail {
+    for m in &s.mail {
+        if !s.islands.contains(&m.island) {
+            return Err(WireError::Invalid {
+                field: "step.mail",
+                reason: format!("mail for island {}, which the step does not run", m.island),
+            });
+        }
         let signals = m
             .signals
-            .into_iter()
+            .iter()
+            .cloned()
             .map(InputSignal::try_from)
             .collect::<Result<Vec<_>, _>>()?;
         if mail.insert(m.island, signals).is_some() {
@@ -445,9 +458,11 @@ mod tests {
             time_left: Some(Duration::from_millis(1500)),
         };
         let mail: Mailbox = [(0, every_input()), (4, Vec::new())].into_iter().collect();
-        let wire = step_to_wire("job-1", &step, mail.clone());
+        let wire = step_to_wire("job-1", &step, &[0, 4, 7], mail.clone());
         let bytes = wire.encode_to_vec();
-        let (s2, m2) = step_from_wire(v1::Step::decode(&bytes[..]).unwrap()).unwrap();
+        let decoded = v1::Step::decode(&bytes[..]).unwrap();
+        assert_eq!(decoded.islands, vec![0, 4, 7]);
+        let (s2, m2) = step_from_wire(&decoded).unwrap();
         assert_eq!((s2, m2), (step, mail));
     }
 
@@ -488,6 +503,7 @@ mod tests {
             generation: 1,
             bound: 0,
             time_left_ms: None,
+            islands: vec![2],
             mail: vec![
                 v1::IslandMail {
                     island: 2,
@@ -499,6 +515,6 @@ mod tests {
                 },
             ],
         };
-        assert!(step_from_wire(twice).is_err());
+        assert!(step_from_wire(&twice).is_err());
     }
 }

@@ -101,8 +101,19 @@ pub fn plahx_and_validate(
     limits: &RunLimits,
     started: Instant,
 ) -> Result<PlanReport, plahx::PlahxError> {
+    let r = plahx::run(task, config, limits)?;
+    Ok(plahx_report(lifted, task, r, started))
+}
+
+/// Turns a PLAHX run's report into the planner's report, validating its plan on the lifted
+/// task (whichever archipelago ran it: in-process or a cluster).
+pub fn plahx_report(
+    lifted: &LiftedTask,
+    task: &GroundTask,
+    mut r: PlahxReport,
+    started: Instant,
+) -> PlanReport {
     let mut report = PlanReport::empty(task);
-    let mut r = plahx::run(task, config, limits)?;
     report.expanded = r.expansions + r.fallback_expansions + r.polish_expansions;
     report.generated = r.generated;
     report.evaluated = r.evaluated;
@@ -135,7 +146,7 @@ pub fn plahx_and_validate(
     r.archive.iter_mut().for_each(|a| a.plan.clear());
     report.plahx = Some(r);
     report.total_seconds = started.elapsed().as_secs_f64();
-    Ok(report)
+    report
 }
 
 /// Runs one search configuration on a ground task and validates the plan on the lifted task.

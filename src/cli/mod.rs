@@ -1,9 +1,13 @@
 //! Subcommands and the process exit codes they share.
 
 mod bench;
+mod client;
+mod cluster;
+mod daemon;
 mod ground;
 mod plan;
 mod validate;
+mod watch;
 
 use clap::{Parser, Subcommand};
 use plahx_core::pddl::{Diagnostic, LiftedTask, SourceFile};
@@ -86,6 +90,16 @@ enum Command {
     Ground(ground::GroundArgs),
     /// Benchmarks: generate and import task sets, compare against reference planners.
     Bench(bench::BenchArgs),
+    /// Single-machine cluster: start a coordinator and N workers, run a command against them.
+    Cluster(cluster::ClusterArgs),
+    /// Run the cluster coordinator (jobs, grounding, f_global, archive, islands on workers).
+    Coordinator(daemon::CoordinatorArgs),
+    /// Run a cluster worker (the generations of the islands the coordinator places here).
+    Worker(daemon::WorkerArgs),
+    /// Print a coordinator's events live.
+    Watch(watch::WatchArgs),
+    /// Show a coordinator's workers and jobs.
+    Status(watch::StatusArgs),
 }
 
 pub fn run(cli: Cli) -> Exit {
@@ -94,6 +108,11 @@ pub fn run(cli: Cli) -> Exit {
         Command::Validate(a) => validate::run(a),
         Command::Ground(a) => ground::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Cluster(a) => cluster::run(a),
+        Command::Coordinator(a) => daemon::coordinator(a),
+        Command::Worker(a) => daemon::worker(a),
+        Command::Watch(a) => watch::run(a),
+        Command::Status(a) => watch::status(a),
     }
 }
 

@@ -1,6 +1,6 @@
 //! `plahx plan`.
 
-use super::{interrupt_flag, load_task, load_task_sources, Exit, EXIT_CODES_HELP};
+use super::{interrupt_flag, load_task_sources, Exit, EXIT_CODES_HELP};
 use crate::examples;
 use clap::Args;
 use plahx_core::ground::ground;
@@ -61,6 +61,22 @@ pub struct PlanArgs {
     /// Print one JSON object with the plan and statistics on standard output.
     #[arg(long)]
     json: bool,
+    /// Run on a PLAHX cluster: submit to the coordinator at URL (the islands run on its
+    /// workers; output as without it, and `--json` adds a `cluster` object).
+    #[arg(long, value_name = "URL", help_heading = "Cluster")]
+    cluster: Option<String>,
+    /// File whose first line is the cluster's token (with --cluster).
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "cluster",
+        help_heading = "Cluster"
+    )]
+    token_file: Option<PathBuf>,
+    /// With --cluster: spread the islands over the workers (always), run the job whole on
+    /// one worker (never), or decide by the task's size (auto).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "always", "never"], help_heading = "Cluster")]
+    spread: String,
     #[command(flatten)]
     plahx: PlahxFlags,
 }
@@ -211,12 +227,12 @@ impl PlahxFlags {
 
 pub fn run(a: PlanArgs) -> Exit {
     let started = Instant::now();
-    let lifted = match &a.example {
+    let sources = match &a.example {
         Some(name) => match examples::find(name) {
-            Some(e) => load_task_sources(
-                &SourceFile::new(format!("<example {}>/domain.pddl", e.name), e.domain),
-                &SourceFile::new(format!("<example {}>/problem.pddl", e.name), e.problem),
-            ),
+            Some(e) => Ok((
+                SourceFile::new(format!("<example {}>/domain.pddl", e.name), e.domain),
+                SourceFile::new(format!("<example {}>/problem.pddl", e.name), e.problem),
+            )),
             None => {
                 if name != "list" {
                     eprintln!("error: unknown example `{name}`");
@@ -232,8 +248,13 @@ pub fn run(a: PlanArgs) -> Exit {
                 };
             }
         },
-        None => load_task(a.domain.as_ref().unwrap(), a.problem.as_ref().unwrap()),
+        None => read_sources(a.domain.as_ref().unwrap(), a.problem.as_ref().unwrap()),
     };
+    let (dsrc, psrc) = match sources {
+        Ok(s) => s,
+        Err(e) => return e,
+    };
+    let lifted = load_task_sources(&dsrc, &psrc);
     let lifted = match lifted {
         Ok(t) => t,
         Err(e) => return e,
@@ -250,6 +271,9 @@ pub fn run(a: PlanArgs) -> Exit {
         None
     };
     let cancel = interrupt_flag();
+    if let Some(url) = &a.cluster {
+        return on_cluster(&a, url, &dsrc, &psrc, &lifted, plahx_config, cancel);
+    }
     let task = ground(&lifted);
     tracing::info!(
         actions = task.stats.actions,
@@ -289,7 +313,92 @@ pub fn run(a: PlanArgs) -> Exit {
     emit(&a, &report)
 }
 
+fn read_sources(
+    domain: &std::path::Path,
+    problem: &std::path::Path,
+) -> Result<(SourceFile, SourceFile), Exit> {
+    let d = SourceFile::read(domain).map_err(|e| {
+        super::report(&e);
+        Exit::InputError
+    })?;
+    let p = SourceFile::read(problem).map_err(|e| {
+        super::report(&e);
+        Exit::InputError
+    })?;
+    Ok((d, p))
+}
+
+/// `plan --cluster URL`: the job runs on the cluster; the plan is validated here again
+/// before it is printed.
+fn on_cluster(
+    a: &PlanArgs,
+    url: &str,
+    d: &SourceFile,
+    p: &SourceFile,
+    lifted: &plahx_core::pddl::LiftedTask,
+    config: Option<PlahxConfig>,
+    cancel: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> Exit {
+    let token = match &a.token_file {
+        Some(f) => match plahx_coordinator::read_token(f) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Exit::InputError;
+            }
+        },
+        None => None,
+    };
+    let spec = plahx_proto::v1::JobSpec {
+        domain_name: d.name().to_string(),
+        domain_pddl: d.text().to_string(),
+        problem_name: p.name().to_string(),
+        problem_pddl: p.text().to_string(),
+        planner: a.planner.clone(),
+        config_toml: config
+            .map(|c| toml::to_string(&c).expect("configs serialise"))
+            .unwrap_or_default(),
+        heuristic: a.heuristic.to_string(),
+        time_limit_s: a.time_limit,
+        node_limit: a.node_limit,
+        spread: a.spread.clone(),
+    };
+    match super::client::submit(url, token, spec, cancel) {
+        Ok(mut result) => {
+            if result.report.status == Status::Solved {
+                plahx_core::planner::accept_plan(
+                    lifted,
+                    result.report.plan.clone(),
+                    &mut result.report,
+                );
+                if result.report.status != Status::Solved {
+                    result.json["status"] = serde_json::json!("internal_error");
+                }
+            }
+            emit_with(a, &result.report, Some(&result.json))
+        }
+        Err(super::client::ClusterError::Input(e)) => {
+            eprintln!("{e}");
+            Exit::InputError
+        }
+        Err(super::client::ClusterError::Resource(e)) => {
+            eprintln!("error: cluster: {e}");
+            Exit::Failure
+        }
+        Err(super::client::ClusterError::Internal(e)) => {
+            eprintln!("internal error: {e}");
+            Exit::Failure
+        }
+    }
+}
+
 fn emit(a: &PlanArgs, r: &PlanReport) -> Exit {
+    emit_with(a, r, None)
+}
+
+/// Prints a report; `json`, when given, is what `--json` prints instead of the report alone
+/// (the cluster's report with its `cluster` object).
+fn emit_with(a: &PlanArgs, r: &PlanReport, json: Option<&serde_json::Value>) -> Exit {
     let exit = match r.status {
         Status::Solved => Exit::Success,
         Status::Unsolvable => Exit::Unsolvable,
@@ -314,7 +423,10 @@ fn emit(a: &PlanArgs, r: &PlanReport) -> Exit {
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string(r).expect("reports serialise"));
+        match json {
+            Some(v) => println!("{v}"),
+            None => println!("{}", serde_json::to_string(r).expect("reports serialise")),
+        }
     } else {
         let what = match r.status {
             Status::Solved => format!("solved: plan of length {} (validated)", r.length),

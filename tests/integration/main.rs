@@ -2,6 +2,7 @@
 //! `plahx` binary as a subprocess, the way a user does.
 
 mod cli;
+mod cluster;
 mod common;
 mod corpus;
 mod crosscheck;

@@ -34,6 +34,34 @@ pub fn island_sizes(population: usize, islands: usize) -> Vec<usize> {
         .collect()
 }
 
+/// Runs `step` on the given islands, in parallel on the current rayon pool when the context
+/// says so; one report per island, in the order given. Workers call this for the islands a
+/// step names; [`LocalArchipelago`] for all of its own.
+pub fn evolve_islands(
+    ctx: &IslandContext,
+    islands: Vec<&mut Island>,
+    step: &GenerationStep,
+    mut mail: Mailbox,
+) -> Vec<IslandReport> {
+    let work: Vec<(&mut Island, Vec<_>)> = islands
+        .into_iter()
+        .map(|isl| {
+            let inbox = mail.remove(&isl.id).unwrap_or_default();
+            (isl, inbox)
+        })
+        .collect();
+    if ctx.parallel {
+        use rayon::prelude::*;
+        work.into_par_iter()
+            .map(|(isl, inbox)| isl.evolve(ctx, step, inbox))
+            .collect()
+    } else {
+        work.into_iter()
+            .map(|(isl, inbox)| isl.evolve(ctx, step, inbox))
+            .collect()
+    }
+}
+
 /// Every island in this process; local searches on a rayon pool of `config.threads`.
 pub struct LocalArchipelago<'c, 't> {
     ctx: &'c IslandContext<'t>,
@@ -92,7 +120,7 @@ impl Archipelago for LocalArchipelago<'_, '_> {
     fn evolve(
         &mut self,
         step: &GenerationStep,
-        mut mail: Mailbox,
+        mail: Mailbox,
     ) -> Result<Vec<IslandReport>, PlahxError> {
         if let Some((&id, _)) = mail
             .iter()
@@ -104,26 +132,10 @@ impl Archipelago for LocalArchipelago<'_, '_> {
             });
         }
         let ctx = self.ctx;
-        let work: Vec<(&mut Island, Vec<_>)> = self
-            .islands
-            .iter_mut()
-            .map(|isl| {
-                let inbox = mail.remove(&isl.id).unwrap_or_default();
-                (isl, inbox)
-            })
-            .collect();
-        let run = |work: Vec<(&mut Island, Vec<_>)>| -> Vec<IslandReport> {
-            use rayon::prelude::*;
-            work.into_par_iter()
-                .map(|(isl, inbox)| isl.evolve(ctx, step, inbox))
-                .collect()
-        };
+        let islands: Vec<&mut Island> = self.islands.iter_mut().collect();
         Ok(match &self.pool {
-            Some(pool) => pool.install(|| run(work)),
-            None => work
-                .into_iter()
-                .map(|(isl, inbox)| isl.evolve(ctx, step, inbox))
-                .collect(),
+            Some(pool) => pool.install(|| evolve_islands(ctx, islands, step, mail)),
+            None => evolve_islands(ctx, islands, step, mail),
         })
     }
 }

@@ -46,8 +46,17 @@ pub fn run(
     Driver::new(task, config, limits).run(&mut islands)
 }
 
+/// Watches a run as it happens (progress lines, the cluster's events and journal).
+pub trait RunObserver {
+    /// Generation `generation` ended with f_global `bound` (`u32::MAX`: no plan yet).
+    fn generation(&mut self, _generation: u32, _bound: u32, _archive: usize) {}
+    /// A plan entered the archive.
+    fn plan_archived(&mut self, _plan: &ArchivedPlan) {}
+}
+
 /// The coordinator's state for one run.
 pub struct Driver<'t> {
+    observer: Option<Box<dyn RunObserver + 't>>,
     task: &'t GroundTask,
     config: &'t PlahxConfig,
     started: Instant,
@@ -73,6 +82,7 @@ impl<'t> Driver<'t> {
             None
         };
         Driver {
+            observer: None,
             task,
             config,
             started,
@@ -88,6 +98,12 @@ impl<'t> Driver<'t> {
             report: PlahxReport::empty(task, config, &space, lower_bound),
             totals: GenerationStats::default(),
         }
+    }
+
+    /// Reports generations and archived plans to `observer` as they happen.
+    pub fn observed(mut self, observer: Box<dyn RunObserver + 't>) -> Driver<'t> {
+        self.observer = Some(observer);
+        self
     }
 
     /// The whole run: population phase, then fallback and polishing as configured.
@@ -129,6 +145,10 @@ impl<'t> Driver<'t> {
             };
             let reports = islands.evolve(&step, self.router.take_mail())?;
             self.absorb(generation, reports, &islands.island_ids())?;
+            let (bound, size) = (self.bound(), self.report.archive.len());
+            if let Some(o) = &mut self.observer {
+                o.generation(generation, bound, size);
+            }
             if let Some(stop) = self.stop_after_generation() {
                 return Ok(stop);
             }
@@ -260,12 +280,16 @@ impl<'t> Driver<'t> {
                 value: cost,
             });
         }
-        self.report.archive.push(ArchivedPlan {
+        let entry = ArchivedPlan {
             plan,
             cost,
             source,
             seconds,
-        });
+        };
+        if let Some(o) = &mut self.observer {
+            o.plan_archived(&entry);
+        }
+        self.report.archive.push(entry);
     }
 
     fn summarise_population(&mut self) {

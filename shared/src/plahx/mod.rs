@@ -33,10 +33,10 @@ pub mod report;
 pub mod signal;
 pub mod topology;
 
-pub use archipelago::{island_sizes, Archipelago, LocalArchipelago};
+pub use archipelago::{evolve_islands, island_sizes, Archipelago, LocalArchipelago};
 pub use config::{BoundSharing, ConflictMode, PlahxConfig, SubspaceLimit};
 pub use conflicts::{ConflictEvent, ConflictRecorder};
-pub use driver::{run, Driver};
+pub use driver::{run, Driver, RunObserver};
 pub use error::{ErrorClass, PlahxError};
 pub use genome::{weighted_sample, ActionSpace};
 pub use island::{Island, IslandContext, Member};

@@ -1,0 +1,430 @@
+//! The cluster's [`Archipelago`]: a job's islands placed on worker processes.
+//!
+//! Each generation is a barrier. The coordinator sends every worker a `Step` naming its
+//! islands with their mail, and waits until every island has reported (`StepDone`, which
+//! also carries each island's snapshot after the generation). When a worker is lost before
+//! its islands reported, they are restored on the survivors from their last snapshots (or
+//! re-seeded, before the first) and the same step is sent again for them: an island's
+//! generation is a function of its state and its input, so the run ends exactly as if the
+//! worker had lived.
+//!
+//! Placement: islands go, in id order, to the live worker with the fewest islands per thread
+//! (ties to the older worker).
+
+use crate::registry::{Outbox, WorkerEntry};
+use crate::state::{JobInput, Shared};
+use plahx_core::plahx::{Archipelago, GenerationStep, IslandId, IslandReport, Mailbox, PlahxError};
+use plahx_proto::convert::step_to_wire;
+use plahx_proto::v1::{self, coordinator_message::Body};
+use prost::Message;
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// What the cluster did for one job (the `cluster` object of `plan --cluster --json`).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ClusterStats {
+    /// Workers that ran islands of the job.
+    pub workers: usize,
+    /// Worker name → transport of its generation messages.
+    pub transport: BTreeMap<String, String>,
+    pub messages_sent: u64,
+    pub messages_received: u64,
+    pub bytes_sent: u64,
+    pub bytes_received: u64,
+    /// Seconds the driver waited at generation barriers.
+    pub barrier_wait_seconds: f64,
+    /// Seconds workers reported busy in generations (summed over workers).
+    pub worker_busy_seconds: f64,
+    pub workers_lost: Vec<String>,
+    /// Islands restored on another worker after a loss.
+    pub islands_moved: u32,
+}
+
+/// A job's islands on the cluster's workers.
+pub struct ClusterArchipelago {
+    shared: Arc<Shared>,
+    job: String,
+    inbox: Receiver<JobInput>,
+    cancel: Arc<AtomicBool>,
+    task_bytes: Arc<Vec<u8>>,
+    config_toml: String,
+    sizes: Vec<usize>,
+    placement: BTreeMap<IslandId, String>,
+    /// Workers that were sent the ground task.
+    has_task: BTreeSet<String>,
+    snapshots: BTreeMap<IslandId, v1::IslandSnapshot>,
+    names: BTreeMap<String, String>,
+    pub stats: ClusterStats,
+}
+
+impl ClusterArchipelago {
+    /// Places the islands (sizes by id) on the live workers and sends them out.
+    pub fn new(
+        shared: Arc<Shared>,
+        job: String,
+        inbox: Receiver<JobInput>,
+        cancel: Arc<AtomicBool>,
+        task_bytes: Vec<u8>,
+        config_toml: String,
+        sizes: Vec<usize>,
+    ) -> Result<ClusterArchipelago, PlahxError> {
+        let mut a = ClusterArchipelago {
+            shared,
+            job,
+            inbox,
+            cancel,
+            task_bytes: Arc::new(task_bytes),
+            config_toml,
+            sizes,
+            placement: BTreeMap::new(),
+            has_task: BTreeSet::new(),
+            snapshots: BTreeMap::new(),
+            names: BTreeMap::new(),
+            stats: ClusterStats::default(),
+        };
+        let islands: Vec<IslandId> = (0..a.sizes.len() as IslandId).collect();
+        a.place(&islands)?;
+        Ok(a)
+    }
+
+    fn live_workers(&self) -> Vec<WorkerEntry> {
+        self.shared.registry().live()
+    }
+
+    fn outbox(&self, worker: &str) -> Option<Outbox> {
+        self.shared
+            .registry()
+            .get(worker)
+            .and_then(|w| w.outbox.clone())
+    }
+
+    /// Assigns `islands` to live workers and sends each its share (fresh or restored).
+    fn place(&mut self, islands: &[IslandId]) -> Result<(), PlahxError> {
+        let workers = self.wait_for_workers()?;
+        let mut load: BTreeMap<String, (usize, u32)> = workers
+            .iter()
+            .map(|w| (w.id.clone(), (0, w.threads)))
+            .collect();
+        for (&i, w) in &self.placement {
+            if let Some(l) = load.get_mut(w) {
+                if !islands.contains(&i) {
+                    l.0 += 1;
+                }
+            }
+        }
+        let mut share: BTreeMap<String, Vec<IslandId>> = BTreeMap::new();
+        for &i in islands {
+            let target = load
+                .iter()
+                .min_by(|a, b| {
+                    let (la, ta) = *a.1;
+                    let (lb, tb) = *b.1;
+                    // la/ta < lb/tb without floats; ties to the older worker (BTreeMap order).
+                    (la as u64 * tb as u64).cmp(&(lb as u64 * ta as u64))
+                })
+                .map(|(id, _)| id.clone())
+                .expect("at least one live worker");
+            load.get_mut(&target).unwrap().0 += 1;
+            share.entry(target.clone()).or_default().push(i);
+            self.placement.insert(i, target);
+        }
+        for w in &workers {
+            self.names.insert(w.id.clone(), w.name.clone());
+            self.stats
+                .transport
+                .insert(w.name.clone(), w.transport.name().to_string());
+        }
+        for (worker, ids) in share {
+            self.assign(&worker, &ids);
+        }
+        self.stats.workers = self
+            .placement
+            .values()
+            .collect::<BTreeSet<_>>()
+            .len()
+            .max(self.stats.workers);
+        Ok(())
+    }
+
+    /// Live workers, waiting up to the coordinator's `worker_wait` for a first one.
+    fn wait_for_workers(&self) -> Result<Vec<WorkerEntry>, PlahxError> {
+        let deadline = Instant::now() + self.shared.options.worker_wait;
+        loop {
+            let live = self.live_workers();
+            if !live.is_empty() {
+                return Ok(live);
+            }
+            if Instant::now() >= deadline || self.cancel.load(Ordering::Relaxed) {
+                return Err(PlahxError::Transport(format!(
+                    "no worker is connected (waited {:.0} s); start one with `plahx worker \
+                     --coordinator URL`",
+                    self.shared.options.worker_wait.as_secs_f64()
+                )));
+            }
+            // Joins arrive as inbox messages too; sleeping briefly is simpler and enough.
+            let _ = self.inbox.recv_timeout(Duration::from_millis(50));
+        }
+    }
+
+    fn assign(&mut self, worker: &str, islands: &[IslandId]) {
+        let Some(outbox) = self.outbox(worker) else {
+            return; // lost meanwhile: the loss message will move these islands again
+        };
+        let first = self.has_task.insert(worker.to_string());
+        let (mut fresh, mut restored) = (Vec::new(), Vec::new());
+        for &i in islands {
+            match self.snapshots.get(&i) {
+                Some(s) => restored.push(s.clone()),
+                None => fresh.push(v1::FreshIsland {
+                    island: i,
+                    size: self.sizes[i as usize] as u32,
+                }),
+            }
+        }
+        let msg = v1::AssignIslands {
+            job_id: self.job.clone(),
+            ground_task: if first {
+                self.task_bytes.as_ref().clone()
+            } else {
+                Vec::new()
+            },
+            config_toml: if first {
+                self.config_toml.clone()
+            } else {
+                String::new()
+            },
+            fresh,
+            restored,
+        };
+        self.count_sent(msg.encoded_len());
+        outbox.control(Body::Assign(msg));
+    }
+
+    fn count_sent(&mut self, bytes: usize) {
+        self.stats.messages_sent += 1;
+        self.stats.bytes_sent += bytes as u64;
+    }
+
+    /// Sends `step` for `islands` (all on `worker`) with their part of `mail`.
+    fn send_step(
+        &mut self,
+        worker: &str,
+        islands: &[IslandId],
+        step: &GenerationStep,
+        mail: &Mailbox,
+    ) {
+        let Some(outbox) = self.outbox(worker) else {
+            return;
+        };
+        let mine: Mailbox = islands
+            .iter()
+            .filter_map(|i| mail.get(i).map(|m| (*i, m.clone())))
+            .collect();
+        let wire = step_to_wire(&self.job, step, islands, mine);
+        self.count_sent(wire.encoded_len());
+        outbox.data(Body::Step(wire));
+    }
+
+    fn islands_of(&self, worker: &str) -> Vec<IslandId> {
+        self.placement
+            .iter()
+            .filter(|(_, w)| w.as_str() == worker)
+            .map(|(&i, _)| i)
+            .collect()
+    }
+
+    /// Moves a lost worker's islands to the survivors; re-sends the step for those still
+    /// owing a report.
+    fn recover(
+        &mut self,
+        lost: &str,
+        why: &str,
+        step: &GenerationStep,
+        mail: &Mailbox,
+        pending: &BTreeSet<IslandId>,
+    ) -> Result<(), PlahxError> {
+        let islands = self.islands_of(lost);
+        self.has_task.remove(lost);
+        if islands.is_empty() {
+            return Ok(());
+        }
+        let name = self
+            .names
+            .get(lost)
+            .cloned()
+            .unwrap_or_else(|| lost.to_string());
+        self.stats.workers_lost.push(name.clone());
+        self.stats.islands_moved += islands.len() as u32;
+        for i in &islands {
+            self.placement.remove(i);
+        }
+        self.place(&islands)?;
+        self.shared.emit(
+            &self.job,
+            v1::job_event::Kind::Worker(v1::WorkerChange {
+                worker: name,
+                change: "islands_moved".into(),
+                detail: format!("{} islands after: {why}", islands.len()),
+            }),
+        );
+        let mut by_worker: BTreeMap<String, Vec<IslandId>> = BTreeMap::new();
+        for i in islands.into_iter().filter(|i| pending.contains(i)) {
+            by_worker
+                .entry(self.placement[&i].clone())
+                .or_default()
+                .push(i);
+        }
+        for (w, ids) in by_worker {
+            self.send_step(&w, &ids, step, mail);
+        }
+        Ok(())
+    }
+
+    /// Reports of every island as skipped (the job was cancelled mid-generation).
+    fn skipped(
+        &self,
+        step: &GenerationStep,
+        have: BTreeMap<IslandId, IslandReport>,
+    ) -> Vec<IslandReport> {
+        let mut out = have;
+        for (i, &size) in self.sizes.iter().enumerate() {
+            out.entry(i as IslandId).or_insert_with(|| IslandReport {
+                island: i as IslandId,
+                generation: step.generation,
+                outputs: Vec::new(),
+                stats: plahx_core::plahx::GenerationStats {
+                    skipped: size as u32,
+                    ..Default::default()
+                },
+            });
+        }
+        out.into_values().collect()
+    }
+
+    /// Takes one worker's `StepDone` into the barrier; false if it was not acceptable.
+    fn take_done(
+        &mut self,
+        worker: &str,
+        done: v1::StepDone,
+        generation: u32,
+        pending: &mut BTreeSet<IslandId>,
+        reports: &mut BTreeMap<IslandId, IslandReport>,
+    ) -> bool {
+        if done.generation != generation {
+            tracing::debug!(
+                worker,
+                got = done.generation,
+                generation,
+                "stale StepDone ignored"
+            );
+            return true;
+        }
+        self.stats.messages_received += 1;
+        self.stats.bytes_received += done.encoded_len() as u64;
+        self.stats.worker_busy_seconds += done.busy_seconds.max(0.0);
+        for r in done.reports {
+            let island = r.island;
+            if self.placement.get(&island).map(String::as_str) != Some(worker)
+                || !pending.contains(&island)
+            {
+                tracing::warn!(
+                    worker,
+                    island,
+                    "report for an island this worker does not run; ignored"
+                );
+                continue;
+            }
+            match IslandReport::try_from(r) {
+                Ok(r) if r.generation == generation => {
+                    pending.remove(&island);
+                    reports.insert(island, r);
+                }
+                Ok(_) => {
+                    tracing::warn!(worker, island, "report of another generation; rejected");
+                    return false;
+                }
+                Err(e) => {
+                    tracing::warn!(worker, island, "malformed report rejected: {e}");
+                    return false;
+                }
+            }
+        }
+        for s in done.snapshots {
+            if self.placement.get(&s.island).map(String::as_str) == Some(worker) {
+                self.snapshots.insert(s.island, s);
+            }
+        }
+        true
+    }
+}
+
+impl Archipelago for ClusterArchipelago {
+    fn island_ids(&self) -> Vec<IslandId> {
+        (0..self.sizes.len() as IslandId).collect()
+    }
+
+    fn evolve(
+        &mut self,
+        step: &GenerationStep,
+        mail: Mailbox,
+    ) -> Result<Vec<IslandReport>, PlahxError> {
+        let mut by_worker: BTreeMap<String, Vec<IslandId>> = BTreeMap::new();
+        for (&i, w) in &self.placement {
+            by_worker.entry(w.clone()).or_default().push(i);
+        }
+        for (w, ids) in &by_worker {
+            self.send_step(w, ids, step, &mail);
+        }
+        let mut pending: BTreeSet<IslandId> = self.island_ids().into_iter().collect();
+        let mut reports: BTreeMap<IslandId, IslandReport> = BTreeMap::new();
+        let waited = Instant::now();
+        while !pending.is_empty() {
+            if self.cancel.load(Ordering::Relaxed) {
+                self.stats.barrier_wait_seconds += waited.elapsed().as_secs_f64();
+                return Ok(self.skipped(step, reports));
+            }
+            let input = match self.inbox.recv_timeout(Duration::from_millis(100)) {
+                Ok(i) => i,
+                Err(RecvTimeoutError::Timeout) => continue,
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(PlahxError::Transport(
+                        "the coordinator is shutting down".into(),
+                    ))
+                }
+            };
+            match input {
+                JobInput::StepDone { worker, done } => {
+                    if !self.take_done(&worker, done, step.generation, &mut pending, &mut reports) {
+                        // A worker that sends garbage is not trusted with islands any more.
+                        self.shared.worker_lost(&worker, "sent a malformed report");
+                    }
+                }
+                JobInput::WorkerLost { worker, why } => {
+                    self.recover(&worker, &why, step, &mail, &pending)?;
+                }
+                JobInput::WorkerJoined { .. }
+                | JobInput::JobDone { .. }
+                | JobInput::JobFailed { .. } => {}
+            }
+        }
+        self.stats.barrier_wait_seconds += waited.elapsed().as_secs_f64();
+        Ok(reports.into_values().collect())
+    }
+}
+
+impl Drop for ClusterArchipelago {
+    /// Workers drop the job's islands when it ends, however it ends.
+    fn drop(&mut self) {
+        for w in self.has_task.clone() {
+            if let Some(o) = self.outbox(&w) {
+                o.control(Body::EndJob(v1::EndJob {
+                    job_id: self.job.clone(),
+                }));
+            }
+        }
+    }
+}

@@ -1,0 +1,313 @@
+//! One job from submission to result: read and ground the task (once), then either spread
+//! its islands over the workers (the PLAHX driver runs here, the islands there) or hand the
+//! whole job to one worker; validate the plan on the lifted task before it is reported.
+
+use crate::archipelago::{ClusterArchipelago, ClusterStats};
+use crate::journal::JobOutcome;
+use crate::state::{JobInput, Shared};
+use plahx_core::ground::{ground, GroundTask};
+use plahx_core::pddl::{parse_task, LiftedTask, SourceFile};
+use plahx_core::plahx::{
+    island_sizes, ArchivedPlan, Driver, PlahxConfig, PlanSource, RunLimits, RunObserver,
+};
+use plahx_core::planner::{plahx_report, PlanReport, Status};
+use plahx_core::validate::{validate_names, Verdict};
+use plahx_proto::v1::{self, coordinator_message::Body};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Why a job produced no report.
+#[derive(Debug, thiserror::Error)]
+pub enum JobError {
+    #[error("{0}")]
+    Input(String),
+    #[error("{0}")]
+    Resource(String),
+    #[error("{0}")]
+    Internal(String),
+}
+
+impl JobError {
+    fn class(&self) -> &'static str {
+        match self {
+            JobError::Input(_) => "input",
+            JobError::Resource(_) => "resource",
+            JobError::Internal(_) => "internal",
+        }
+    }
+
+    pub fn outcome(&self) -> JobOutcome {
+        JobOutcome {
+            report_json: String::new(),
+            error: self.to_string(),
+            error_class: self.class().into(),
+        }
+    }
+}
+
+impl From<plahx_core::plahx::PlahxError> for JobError {
+    fn from(e: plahx_core::plahx::PlahxError) -> Self {
+        use plahx_core::plahx::ErrorClass;
+        match e.class() {
+            ErrorClass::Input => JobError::Input(e.to_string()),
+            ErrorClass::Resource => JobError::Resource(e.to_string()),
+            ErrorClass::Internal => JobError::Internal(e.to_string()),
+        }
+    }
+}
+
+/// A stable id for a job spec: the same spec gets the same id in every run.
+pub fn job_id(spec: &v1::JobSpec) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |s: &str| {
+        for b in s.bytes().chain([0xff]) {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(&spec.domain_pddl);
+    eat(&spec.problem_pddl);
+    eat(&spec.planner);
+    eat(&spec.config_toml);
+    eat(&spec.heuristic);
+    eat(&format!(
+        "{:?}/{:?}/{}",
+        spec.time_limit_s, spec.node_limit, spec.spread
+    ));
+    format!("j{h:016x}")
+}
+
+/// A job's task, read and grounded.
+struct Prepared {
+    lifted: LiftedTask,
+    task: GroundTask,
+}
+
+fn prepare(spec: &v1::JobSpec) -> Result<Prepared, JobError> {
+    let d = SourceFile::new(spec.domain_name.clone(), spec.domain_pddl.clone());
+    let p = SourceFile::new(spec.problem_name.clone(), spec.problem_pddl.clone());
+    let (lifted, _warnings) = parse_task(&d, &p).map_err(|e| JobError::Input(e.to_string()))?;
+    let task = ground(&lifted);
+    Ok(Prepared { lifted, task })
+}
+
+fn plahx_config(spec: &v1::JobSpec) -> Result<PlahxConfig, JobError> {
+    PlahxConfig::from_toml(&spec.config_toml).map_err(|e| JobError::Input(format!("config: {e}")))
+}
+
+/// Publishes generations and plans as events and journal lines.
+struct Observer {
+    shared: Arc<Shared>,
+    job: String,
+}
+
+impl RunObserver for Observer {
+    fn generation(&mut self, generation: u32, bound: u32, archive: usize) {
+        self.shared.emit(
+            &self.job,
+            v1::job_event::Kind::Generation(v1::GenerationDone {
+                generation,
+                f_global: bound,
+                archive: archive as u32,
+                barrier_wait_s: 0.0,
+            }),
+        );
+    }
+
+    fn plan_archived(&mut self, plan: &ArchivedPlan) {
+        let (island, generation) = match &plan.source {
+            PlanSource::Population {
+                island, generation, ..
+            } => (*island, *generation),
+            _ => (u32::MAX, 0),
+        };
+        self.shared.emit(
+            &self.job,
+            v1::job_event::Kind::Plan(v1::PlanArchived {
+                cost: plan.cost,
+                island,
+                generation,
+            }),
+        );
+        if let Some(mut j) = self.shared.journal() {
+            j.plan(
+                &self.job,
+                serde_json::json!({ "cost": plan.cost, "source": plan.source, "plan": plan.plan }),
+            );
+        }
+    }
+}
+
+/// Runs a job to its outcome (blocking: call from a blocking thread).
+pub fn run(
+    shared: Arc<Shared>,
+    job: String,
+    spec: v1::JobSpec,
+    inbox: Receiver<JobInput>,
+    cancel: Arc<AtomicBool>,
+) -> JobOutcome {
+    let started = Instant::now();
+    let result = (|| {
+        let prepared = prepare(&spec)?;
+        shared.emit(
+            &job,
+            v1::job_event::Kind::Accepted(v1::JobAccepted {
+                ground_actions: prepared.task.actions.len() as u32,
+                ground_facts: prepared.task.facts.len() as u32,
+                islands: 0,
+                workers: shared
+                    .registry()
+                    .live()
+                    .into_iter()
+                    .map(|w| w.name)
+                    .collect(),
+            }),
+        );
+        if spec.planner == "plahx" && spec.spread != "never" {
+            spread(&shared, &job, &spec, &prepared, inbox, cancel, started)
+        } else {
+            whole(&shared, &job, &spec, &prepared, inbox, cancel)
+        }
+    })();
+    match result {
+        Ok(report_json) => JobOutcome {
+            report_json,
+            error: String::new(),
+            error_class: String::new(),
+        },
+        Err(e) => e.outcome(),
+    }
+}
+
+fn with_cluster(report: &PlanReport, stats: &ClusterStats) -> String {
+    let mut v = serde_json::to_value(report).expect("reports serialise");
+    v["cluster"] = serde_json::to_value(stats).expect("stats serialise");
+    serde_json::to_string(&v).expect("reports serialise")
+}
+
+/// The islands on the workers, the driver here.
+fn spread(
+    shared: &Arc<Shared>,
+    job: &str,
+    spec: &v1::JobSpec,
+    p: &Prepared,
+    inbox: Receiver<JobInput>,
+    cancel: Arc<AtomicBool>,
+    started: Instant,
+) -> Result<String, JobError> {
+    let config = plahx_config(spec)?;
+    let task_bytes =
+        postcard::to_allocvec(&p.task).map_err(|e| JobError::Internal(e.to_string()))?;
+    let sizes = island_sizes(config.population, config.islands);
+    let mut islands = ClusterArchipelago::new(
+        shared.clone(),
+        job.to_string(),
+        inbox,
+        cancel.clone(),
+        task_bytes,
+        spec.config_toml.clone(),
+        sizes,
+    )?;
+    let limits = RunLimits {
+        time: spec.time_limit_s.map(Duration::from_secs_f64),
+        cancel: Some(cancel),
+    };
+    let observer = Observer {
+        shared: shared.clone(),
+        job: job.to_string(),
+    };
+    let run = Driver::new(&p.task, &config, &limits)
+        .observed(Box::new(observer))
+        .run(&mut islands)?;
+    let report = plahx_report(&p.lifted, &p.task, run, started);
+    Ok(with_cluster(&report, &islands.stats))
+}
+
+/// The whole job on one worker; its plan is checked here.
+fn whole(
+    shared: &Arc<Shared>,
+    job: &str,
+    spec: &v1::JobSpec,
+    p: &Prepared,
+    inbox: Receiver<JobInput>,
+    cancel: Arc<AtomicBool>,
+) -> Result<String, JobError> {
+    let deadline = Instant::now() + shared.options.worker_wait;
+    loop {
+        let worker = shared
+            .registry()
+            .live()
+            .into_iter()
+            .min_by_key(|w| w.id.clone());
+        let Some(worker) = worker else {
+            if Instant::now() >= deadline {
+                return Err(JobError::Resource("no worker is connected".into()));
+            }
+            std::thread::sleep(Duration::from_millis(50));
+            continue;
+        };
+        let outbox = worker.outbox.clone().expect("live workers have an outbox");
+        outbox.control(Body::RunJob(v1::RunJob {
+            job_id: job.to_string(),
+            spec: Some(spec.clone()),
+        }));
+        let mut stats = ClusterStats {
+            workers: 1,
+            messages_sent: 1,
+            ..Default::default()
+        };
+        stats.transport.insert(worker.name.clone(), "grpc".into());
+        loop {
+            if cancel.load(Ordering::Relaxed) {
+                outbox.control(Body::EndJob(v1::EndJob {
+                    job_id: job.to_string(),
+                }));
+            }
+            match inbox.recv_timeout(Duration::from_millis(100)) {
+                Ok(JobInput::JobDone { worker: w, done }) if w == worker.id => {
+                    stats.messages_received += 1;
+                    stats.worker_busy_seconds = done.cpu_seconds;
+                    return checked_report(p, &done.report_json, &stats);
+                }
+                Ok(JobInput::JobFailed { worker: w, failed }) if w == worker.id => {
+                    return Err(JobError::Internal(format!(
+                        "worker {}: {}",
+                        worker.name, failed.reason
+                    )));
+                }
+                Ok(JobInput::WorkerLost { worker: w, .. }) if w == worker.id => {
+                    // Requeue on another worker: a whole job has no state worth keeping.
+                    tracing::warn!(job, "worker lost during a whole job; requeued");
+                    break;
+                }
+                Ok(_) | Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(JobError::Resource(
+                        "the coordinator is shutting down".into(),
+                    ))
+                }
+            }
+        }
+    }
+}
+
+/// A worker's report, its plan re-validated on the coordinator's own reading of the task.
+fn checked_report(p: &Prepared, json: &str, stats: &ClusterStats) -> Result<String, JobError> {
+    let mut report: PlanReport = serde_json::from_str(json)
+        .map_err(|e| JobError::Internal(format!("unreadable report from a worker: {e}")))?;
+    if report.status == Status::Solved {
+        match validate_names(&p.lifted, &report.plan) {
+            Ok(Verdict::Valid { .. }) => {}
+            other => {
+                report.status = Status::InternalError;
+                report.reason = Some(format!(
+                    "a worker returned a plan the validator rejects: {other:?}"
+                ));
+                report.plan.clear();
+            }
+        }
+    }
+    Ok(with_cluster(&report, stats))
+}

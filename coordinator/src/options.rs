@@ -1,0 +1,93 @@
+//! The coordinator's settings, independent of the command line that fills them.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// How the coordinator runs.
+#[derive(Clone, Debug)]
+pub struct CoordinatorOptions {
+    /// Where the gRPC services listen (port 0: any free port).
+    pub listen: SocketAddr,
+    /// Journal directory (`jobs.jsonl`); none: nothing survives a restart.
+    pub state_dir: Option<PathBuf>,
+    /// The bearer token every RPC must carry; none: no authentication (loopback only).
+    pub token: Option<String>,
+    /// Written with the bound address once the port is listening.
+    pub ready_file: Option<PathBuf>,
+    /// How often workers send a heartbeat.
+    pub heartbeat: Duration,
+    /// A worker silent for this long is lost (a stopped process).
+    pub lease: Duration,
+    /// How long a job waits for a first worker before it fails.
+    pub worker_wait: Duration,
+    /// The largest gRPC message accepted or sent.
+    pub max_message_bytes: usize,
+    /// Offer shared memory to workers on this host.
+    pub shm: bool,
+    /// The iceoryx2 prefix of this cluster's shared-memory resources (default: derived
+    /// from the process id and start time).
+    pub shm_prefix: Option<String>,
+    /// A name for this cluster (zenoh keys, logs).
+    pub cluster: String,
+    /// Serve zenoh membership and events on this endpoint (`tcp/127.0.0.1:PORT`); none: off.
+    pub zenoh_listen: Option<String>,
+}
+
+impl Default for CoordinatorOptions {
+    fn default() -> Self {
+        CoordinatorOptions {
+            listen: SocketAddr::from(([127, 0, 0, 1], 50551)),
+            state_dir: None,
+            token: None,
+            ready_file: None,
+            heartbeat: Duration::from_millis(200),
+            lease: Duration::from_secs(3),
+            worker_wait: Duration::from_secs(30),
+            max_message_bytes: 256 << 20,
+            shm: true,
+            shm_prefix: None,
+            cluster: "plahx".into(),
+            zenoh_listen: None,
+        }
+    }
+}
+
+/// Refuses to listen beyond loopback without a token: anyone who can reach the port could
+/// otherwise run jobs and read tasks.
+///
+/// ```
+/// use plahx_coordinator::check_bind;
+/// assert!(check_bind(&"127.0.0.1:0".parse().unwrap(), false).is_ok());
+/// assert!(check_bind(&"[::1]:0".parse().unwrap(), false).is_ok());
+/// assert!(check_bind(&"0.0.0.0:50551".parse().unwrap(), false).is_err());
+/// assert!(check_bind(&"0.0.0.0:50551".parse().unwrap(), true).is_ok());
+/// ```
+pub fn check_bind(addr: &SocketAddr, has_token: bool) -> Result<(), String> {
+    if addr.ip().is_loopback() || has_token {
+        Ok(())
+    } else {
+        Err(format!(
+            "refusing to listen on {addr} without a token: anyone who reaches this address \
+             could submit jobs. Pass --token-file FILE (the same file to every worker and \
+             client), or listen on 127.0.0.1"
+        ))
+    }
+}
+
+/// Reads a token file: its first line, trimmed; an empty token is an error.
+pub fn read_token(path: &std::path::Path) -> Result<String, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read token file {}: {e}", path.display()))?;
+    let token = text.lines().next().unwrap_or("").trim().to_string();
+    if token.is_empty() {
+        return Err(format!("token file {} is empty", path.display()));
+    }
+    if !token.chars().all(|c| c.is_ascii_graphic()) {
+        return Err(format!(
+            "token file {}: the token must be printable ASCII without spaces",
+            path.display()
+        ));
+    }
+    Ok(token)
+}

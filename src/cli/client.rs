@@ -1,0 +1,196 @@
+//! The client side of the cluster: submit a job to a coordinator and follow it to its result
+//! (`plahx plan --cluster`), or print a coordinator's events (`plahx watch`).
+
+use super::daemon::runtime;
+use plahx_core::planner::PlanReport;
+use plahx_proto::v1::{self, job_event::Kind, jobs_client::JobsClient};
+use plahx_worker::{connect, AddToken};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// A job's result as the coordinator returned it.
+pub struct ClusterResult {
+    pub report: PlanReport,
+    /// The whole JSON (the report plus its `cluster` object).
+    pub json: serde_json::Value,
+}
+
+/// Why a cluster job gave no report.
+pub enum ClusterError {
+    /// The coordinator rejected the job's input (the message names the file and position).
+    Input(String),
+    /// Unreachable coordinator, no workers, a failed stream.
+    Resource(String),
+    Internal(String),
+}
+
+fn classify(class: &str, message: String) -> ClusterError {
+    match class {
+        "input" => ClusterError::Input(message),
+        "resource" => ClusterError::Resource(message),
+        _ => ClusterError::Internal(message),
+    }
+}
+
+/// A Jobs client for `url` with the token.
+pub async fn jobs_client(
+    url: &str,
+    token: Option<String>,
+) -> Result<
+    JobsClient<
+        tonic::service::interceptor::InterceptedService<tonic::transport::Channel, AddToken>,
+    >,
+    String,
+> {
+    let channel = connect(url).await.map_err(|e| e.to_string())?;
+    Ok(
+        JobsClient::with_interceptor(channel, AddToken(token.map(Arc::from)))
+            .max_decoding_message_size(256 << 20)
+            .max_encoding_message_size(256 << 20),
+    )
+}
+
+fn status_message(s: &tonic::Status) -> String {
+    match s.code() {
+        tonic::Code::Unauthenticated => {
+            format!("the coordinator refused the token: {}", s.message())
+        }
+        _ => format!("{:?}: {}", s.code(), s.message()),
+    }
+}
+
+/// Submits `spec` and waits for the result; the first Ctrl-C (`cancel`) cancels the job on
+/// the coordinator and still waits for its (cancelled) report.
+pub fn submit(
+    url: &str,
+    token: Option<String>,
+    spec: v1::JobSpec,
+    cancel: Arc<AtomicBool>,
+) -> Result<ClusterResult, ClusterError> {
+    runtime().block_on(async move {
+        let mut client = jobs_client(url, token)
+            .await
+            .map_err(ClusterError::Resource)?;
+        let mut stream = client
+            .submit(v1::SubmitRequest {
+                spec: Some(spec),
+                job_id: String::new(),
+            })
+            .await
+            .map_err(|s| match s.code() {
+                tonic::Code::InvalidArgument => ClusterError::Input(status_message(&s)),
+                _ => ClusterError::Resource(status_message(&s)),
+            })?
+            .into_inner();
+        let mut job = String::new();
+        let mut cancel_sent = false;
+        loop {
+            let next = tokio::select! {
+                m = stream.message() => m,
+                _ = tokio::time::sleep(Duration::from_millis(50)) => {
+                    if cancel.load(Ordering::Relaxed) && !cancel_sent && !job.is_empty() {
+                        cancel_sent = true;
+                        let _ = client.cancel(v1::CancelRequest { job_id: job.clone() }).await;
+                    }
+                    continue;
+                }
+            };
+            let event = match next {
+                Ok(Some(e)) => e,
+                Ok(None) => {
+                    return Err(ClusterError::Resource(
+                        "the coordinator closed the job's stream without a result".into(),
+                    ))
+                }
+                Err(s) => return Err(ClusterError::Resource(status_message(&s))),
+            };
+            if job.is_empty() {
+                job = event.job_id.clone();
+            }
+            match event.kind {
+                Some(Kind::Result(r)) => {
+                    if !r.error.is_empty() {
+                        return Err(classify(&r.error_class, r.error));
+                    }
+                    let json: serde_json::Value = serde_json::from_str(&r.report_json)
+                        .map_err(|e| ClusterError::Internal(format!("unreadable report: {e}")))?;
+                    let report: PlanReport = serde_json::from_value(json.clone())
+                        .map_err(|e| ClusterError::Internal(format!("unreadable report: {e}")))?;
+                    return Ok(ClusterResult { report, json });
+                }
+                Some(kind) => log_event(&event.job_id, event.seconds, &kind),
+                None => {}
+            }
+        }
+    })
+}
+
+fn log_event(job: &str, seconds: f64, kind: &Kind) {
+    match kind {
+        Kind::Accepted(a) => tracing::info!(
+            job,
+            "accepted: |A| = {}, |F| = {}, workers {:?}",
+            a.ground_actions,
+            a.ground_facts,
+            a.workers
+        ),
+        Kind::Generation(g) => tracing::info!(
+            job,
+            "generation {}: f_global {}, archive {}",
+            g.generation,
+            bound_text(g.f_global),
+            g.archive
+        ),
+        Kind::Plan(p) => tracing::info!(
+            job,
+            "plan of cost {} from island {} (generation {})",
+            p.cost,
+            p.island,
+            p.generation
+        ),
+        Kind::Worker(w) => tracing::info!(
+            "worker {} {} ({}) at {seconds:.2}s",
+            w.worker,
+            w.change,
+            w.detail
+        ),
+        Kind::Result(_) => {}
+    }
+}
+
+fn bound_text(b: u32) -> String {
+    if b == u32::MAX {
+        "∞".into()
+    } else {
+        b.to_string()
+    }
+}
+
+/// One event as a line of text (`plahx watch`).
+pub fn event_line(e: &v1::JobEvent) -> String {
+    let what = match &e.kind {
+        Some(Kind::Accepted(a)) => format!(
+            "accepted |A|={} |F|={} workers={}",
+            a.ground_actions,
+            a.ground_facts,
+            a.workers.join(",")
+        ),
+        Some(Kind::Generation(g)) => format!(
+            "generation {} f_global={} archive={}",
+            g.generation,
+            bound_text(g.f_global),
+            g.archive
+        ),
+        Some(Kind::Plan(p)) => format!(
+            "plan cost={} island={} generation={}",
+            p.cost, p.island, p.generation
+        ),
+        Some(Kind::Worker(w)) => format!("worker {} {} {}", w.worker, w.change, w.detail),
+        Some(Kind::Result(r)) if r.error.is_empty() => "finished".to_string(),
+        Some(Kind::Result(r)) => format!("failed: {}", r.error),
+        None => "?".into(),
+    };
+    let job = if e.job_id.is_empty() { "-" } else { &e.job_id };
+    format!("{:>9.3}s {job} {what}", e.seconds)
+}

@@ -1,0 +1,260 @@
+//! `plahx cluster --workers N -- plan …`: the single-machine mode. It starts a coordinator
+//! and N workers as child processes of this one, runs the command against them, then stops
+//! and reaps them all. Children die with this process (PR_SET_PDEATHSIG), run in their own
+//! process group (a Ctrl-C at the terminal reaches the command, which cancels its job, not
+//! the daemons), and get SIGTERM, then SIGKILL after a grace period, at the end.
+
+use super::Exit;
+use clap::Args;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[derive(Args, Debug)]
+#[command(after_help = "\
+Example:
+  plahx cluster --workers 2 -- plan --example blocksworld
+  plahx cluster --workers 2 --transport grpc -- plan -d domain.pddl -p problem.pddl --json
+
+The command after `--` is a `plahx` subcommand that takes --cluster (plan); it is run with \
+--cluster pointing at the coordinator started here. Its exit code is this command's.")]
+pub struct ClusterArgs {
+    /// Worker processes to start.
+    #[arg(long, default_value_t = 2, value_name = "N")]
+    workers: usize,
+    /// How the workers' generation messages travel: shm (iceoryx2 shared memory) or grpc.
+    #[arg(long, default_value = "shm", value_parser = ["grpc", "shm"])]
+    transport: String,
+    /// Threads per worker [default: 1].
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    threads: usize,
+    /// Keep the coordinator's journal here (default: a temporary directory).
+    #[arg(long, value_name = "DIR")]
+    state_dir: Option<PathBuf>,
+    /// The command to run against the cluster, after `--`.
+    #[arg(last = true, required = true, value_name = "COMMAND")]
+    command: Vec<String>,
+}
+
+/// Child processes stopped and reaped when dropped, whatever happened before.
+struct Children(Vec<(String, Child)>);
+
+impl Children {
+    fn spawn(&mut self, what: &str, cmd: &mut Command) -> Result<(), String> {
+        // SAFETY: the closure runs in the child between fork and exec and only calls
+        // async-signal-safe functions (prctl, getppid, _exit).
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                if libc::getppid() == 1 {
+                    libc::_exit(1);
+                }
+                Ok(())
+            });
+        }
+        let child = cmd
+            .process_group(0)
+            .stdin(Stdio::null())
+            .spawn()
+            .map_err(|e| format!("cannot start the {what}: {e}"))?;
+        self.0.push((what.to_string(), child));
+        Ok(())
+    }
+
+    /// Exited children, with their status.
+    fn exited(&mut self) -> Option<String> {
+        self.0.iter_mut().find_map(|(what, c)| match c.try_wait() {
+            Ok(Some(status)) => Some(format!("the {what} exited ({status})")),
+            _ => None,
+        })
+    }
+
+    /// Stops the workers first (they leave cleanly), then the coordinator.
+    fn stop(&mut self) {
+        let mut order: Vec<usize> = (0..self.0.len()).collect();
+        order.sort_by_key(|&i| self.0[i].0 == "coordinator");
+        let (workers, coordinator): (Vec<usize>, Vec<usize>) = order
+            .into_iter()
+            .partition(|&i| self.0[i].0 != "coordinator");
+        self.terminate(&workers);
+        self.terminate(&coordinator);
+        self.0.clear();
+    }
+
+    fn terminate(&mut self, which: &[usize]) {
+        for &i in which {
+            // SAFETY: kill with a pid we spawned and have not reaped yet.
+            unsafe {
+                libc::kill(self.0[i].1.id() as i32, libc::SIGTERM);
+            }
+        }
+        let deadline = Instant::now() + Duration::from_secs(5);
+        for &i in which {
+            let (what, c) = &mut self.0[i];
+            loop {
+                match c.try_wait() {
+                    Ok(Some(_)) | Err(_) => break,
+                    Ok(None) if Instant::now() >= deadline => {
+                        tracing::warn!("{what} did not stop in time; killing it");
+                        let _ = c.kill();
+                        let _ = c.wait();
+                        break;
+                    }
+                    Ok(None) => std::thread::sleep(Duration::from_millis(20)),
+                }
+            }
+        }
+    }
+}
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+fn wait_for_file(
+    path: &Path,
+    children: &mut Children,
+    timeout: Duration,
+) -> Result<String, String> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Ok(text) = std::fs::read_to_string(path) {
+            if text.ends_with('\n') {
+                return Ok(text.trim().to_string());
+            }
+        }
+        if let Some(why) = children.exited() {
+            return Err(why);
+        }
+        if Instant::now() >= deadline {
+            return Err(format!(
+                "the coordinator did not start within {} s",
+                timeout.as_secs()
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn wait_for_workers(
+    url: &str,
+    n: usize,
+    children: &mut Children,
+    timeout: Duration,
+) -> Result<(), String> {
+    let deadline = Instant::now() + timeout;
+    let rt = super::daemon::runtime();
+    loop {
+        let count = rt.block_on(async {
+            let mut c = super::client::jobs_client(url, None).await.ok()?;
+            c.status(plahx_proto::v1::StatusRequest {})
+                .await
+                .ok()
+                .map(|r| r.into_inner().workers.len())
+        });
+        if count.is_some_and(|c| c >= n) {
+            return Ok(());
+        }
+        if let Some(why) = children.exited() {
+            return Err(why);
+        }
+        if Instant::now() >= deadline {
+            return Err(format!(
+                "{n} workers did not join within {} s",
+                timeout.as_secs()
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+pub fn run(a: ClusterArgs) -> Exit {
+    if a.workers == 0 {
+        eprintln!("error: --workers must be at least 1");
+        return Exit::InputError;
+    }
+    if a.command.first().map(String::as_str) != Some("plan") {
+        eprintln!(
+            "error: the command after `--` must be `plan …` (got `{}`)",
+            a.command.join(" ")
+        );
+        return Exit::InputError;
+    }
+    match run_cluster(&a) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: cluster: {e}");
+            Exit::Failure
+        }
+    }
+}
+
+fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    let scratch =
+        tempfile::tempdir().map_err(|e| format!("cannot create a temporary directory: {e}"))?;
+    let ready = scratch.path().join("coordinator.addr");
+    let state_dir = a
+        .state_dir
+        .clone()
+        .unwrap_or_else(|| scratch.path().join("state"));
+    let prefix = format!("plahx_{}_", std::process::id());
+    let mut children = Children(Vec::new());
+    children.spawn(
+        "coordinator",
+        Command::new(&exe)
+            .args(["coordinator", "--listen", "127.0.0.1:0", "--ready-file"])
+            .arg(&ready)
+            .arg("--state-dir")
+            .arg(&state_dir)
+            .args(["--shm-prefix", &prefix]),
+    )?;
+    let addr = wait_for_file(&ready, &mut children, Duration::from_secs(30))?;
+    let url = format!("http://{addr}");
+    for i in 1..=a.workers {
+        let threads = a.threads.to_string();
+        children.spawn(
+            &format!("worker w{i}"),
+            Command::new(&exe).args([
+                "worker",
+                "--coordinator",
+                &url,
+                "--name",
+                &format!("w{i}"),
+                "--transport",
+                &a.transport,
+                "--threads",
+                &threads,
+            ]),
+        )?;
+    }
+    wait_for_workers(&url, a.workers, &mut children, Duration::from_secs(60))?;
+    eprintln!(
+        "cluster: coordinator at {url}, {} workers over {}",
+        a.workers, a.transport
+    );
+    // The command runs in this process group: a Ctrl-C reaches it (it cancels its job), and
+    // this process waits for it instead of dying.
+    let _ = ctrlc::set_handler(|| {});
+    let status = Command::new(&exe)
+        .args(&a.command)
+        .args(["--cluster", &url])
+        .status()
+        .map_err(|e| format!("cannot run the command: {e}"))?;
+    children.stop();
+    Ok(match status.code() {
+        Some(0) => Exit::Success,
+        Some(1) => Exit::Failure,
+        Some(2) => Exit::InputError,
+        Some(10) => Exit::Unsolvable,
+        Some(12) => Exit::NoPlanIncomplete,
+        Some(21) => Exit::NodeLimit,
+        Some(22) => Exit::MemoryLimit,
+        Some(23) => Exit::TimeLimit,
+        Some(130) | None => Exit::Interrupted,
+        Some(_) => Exit::Failure,
+    })
+}

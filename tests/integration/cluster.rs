@@ -1,0 +1,472 @@
+//! The cluster as a user starts it: a real coordinator and real worker processes on
+//! loopback, `plahx plan --cluster` against them, and the faults the cluster promises to
+//! survive. Every test uses its own free port, state directory and shared-memory prefix, and
+//! kills what it started when it ends.
+
+use crate::common::{self, code, json, stderr, write};
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A marker every process a test starts inherits, so the test can find them in /proc.
+const MARK: &str = "PLAHX_TEST_MARK";
+
+/// A coordinator and its workers, killed on drop.
+struct TestCluster {
+    url: String,
+    coordinator: Child,
+    workers: Vec<Child>,
+    dir: tempfile::TempDir,
+    token: Option<PathBuf>,
+}
+
+impl TestCluster {
+    fn start(workers: usize, transport: &str, token: Option<&str>) -> TestCluster {
+        let dir = tempfile::tempdir().unwrap();
+        let token = token.map(|t| write(dir.path(), "token", t));
+        let mut c = TestCluster {
+            url: String::new(),
+            coordinator: Self::spawn_coordinator(dir.path(), token.as_deref()),
+            workers: Vec::new(),
+            dir,
+            token,
+        };
+        c.url = format!("http://{}", c.wait_ready());
+        for i in 0..workers {
+            c.add_worker(
+                &format!("w{}", i + 1),
+                transport,
+                c.token.clone().as_deref(),
+            );
+        }
+        c.wait_workers(workers);
+        c
+    }
+
+    fn spawn_coordinator(dir: &Path, token: Option<&Path>) -> Child {
+        let mut cmd = common::plahx();
+        cmd.env(MARK, dir.as_os_str())
+            .args([
+                "coordinator",
+                "--listen",
+                "127.0.0.1:0",
+                "--lease-ms",
+                "1500",
+            ])
+            .arg("--ready-file")
+            .arg(dir.join("ready"))
+            .arg("--state-dir")
+            .arg(dir.join("state"))
+            .arg("--shm-prefix")
+            .arg(format!("plahx_t{}_", std::process::id()))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
+        if let Some(t) = token {
+            cmd.arg("--token-file").arg(t);
+        }
+        cmd.spawn().expect("the coordinator starts")
+    }
+
+    fn wait_ready(&mut self) -> String {
+        let file = self.dir.path().join("ready");
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            if let Ok(t) = std::fs::read_to_string(&file) {
+                if t.ends_with('\n') {
+                    return t.trim().to_string();
+                }
+            }
+            assert!(
+                self.coordinator.try_wait().unwrap().is_none(),
+                "the coordinator exited"
+            );
+            assert!(
+                Instant::now() < deadline,
+                "the coordinator never became ready"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn add_worker(&mut self, name: &str, transport: &str, token: Option<&Path>) {
+        let mut cmd = common::plahx();
+        cmd.env(MARK, self.dir.path().as_os_str())
+            .args([
+                "worker",
+                "--coordinator",
+                &self.url,
+                "--name",
+                name,
+                "--threads",
+                "1",
+            ])
+            .args(["--transport", transport])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        if let Some(t) = token {
+            cmd.arg("--token-file").arg(t);
+        }
+        self.workers.push(cmd.spawn().expect("a worker starts"));
+    }
+
+    /// Waits until `n` workers are attached (`plahx status`).
+    fn wait_workers(&self, n: usize) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            let out = self.plahx(&["status", &self.url, "--json"]);
+            if code(&out) == 0 && json(&out)["workers"].as_array().map_or(0, |w| w.len()) >= n {
+                return;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "{n} workers never joined: {}",
+                stderr(&out)
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// `plahx` marked as this cluster's (no token added).
+    fn command(&self) -> Command {
+        let mut cmd = common::plahx();
+        cmd.env(MARK, self.dir.path().as_os_str());
+        cmd
+    }
+
+    /// Runs `plahx args…`, with the cluster's token when it has one.
+    fn plahx(&self, args: &[&str]) -> std::process::Output {
+        let mut cmd = self.command();
+        cmd.args(args);
+        if let Some(t) = &self.token {
+            cmd.arg("--token-file").arg(t);
+        }
+        cmd.output().expect("plahx runs")
+    }
+}
+
+impl Drop for TestCluster {
+    fn drop(&mut self) {
+        for w in &mut self.workers {
+            let _ = w.kill();
+            let _ = w.wait();
+        }
+        let _ = self.coordinator.kill();
+        let _ = self.coordinator.wait();
+    }
+}
+
+/// A task for cluster runs: IPC blocks 7-0 when ../shared is there, else a gripper task
+/// written for the tests (either way one the population works on for many generations).
+fn task(dir: &Path) -> (PathBuf, PathBuf) {
+    if let Some(shared) = common::shared_dir() {
+        let d = shared.join("benchmarks/ipc/downward-benchmarks/blocks");
+        if d.join("probBLOCKS-7-0.pddl").is_file() {
+            return (d.join("domain.pddl"), d.join("probBLOCKS-7-0.pddl"));
+        }
+    }
+    common::skip("../shared absent: using the tests' own gripper task instead of IPC blocks 7-0");
+    (
+        write(dir, "gripper.pddl", common::GRIPPER_DOMAIN),
+        write(dir, "gripper-6.pddl", &common::gripper_problem(6)),
+    )
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The parts of a `--json` report that must not depend on where islands ran.
+fn outcome(v: &Value) -> Value {
+    let mut p = v["plahx"].clone();
+    for k in ["cpu_seconds", "seconds"] {
+        p[k] = Value::Null;
+    }
+    for a in p["archive"].as_array_mut().unwrap() {
+        a["seconds"] = Value::Null;
+    }
+    for b in p["f_global"].as_array_mut().unwrap() {
+        b["seconds"] = Value::Null;
+    }
+    serde_json::json!({ "plan": v["plan"], "status": v["status"], "plahx": p })
+}
+
+const CONFIG: &str = "population = 16\nislands = 4\nmigrate_every = 2\nseed = 3\n";
+
+fn in_process(config: &Path, d: &Path, p: &Path) -> Value {
+    let out = common::run(&[
+        "plan",
+        "-d",
+        s(d),
+        "-p",
+        s(p),
+        "--config",
+        s(config),
+        "--json",
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    json(&out)
+}
+
+fn check_valid(d: &Path, p: &Path, report: &Value, dir: &Path) {
+    let plan: Vec<&str> = report["plan"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_str().unwrap())
+        .collect();
+    let file = write(dir, "plan.txt", &plan.join("\n"));
+    let out = common::run(&["validate", "-d", s(d), "-p", s(p), "--plan", s(&file)]);
+    assert_eq!(
+        code(&out),
+        0,
+        "plahx validate rejects the cluster's plan: {}",
+        stderr(&out)
+    );
+}
+
+fn two_workers_give_the_in_process_run(transport: &str) {
+    let c = TestCluster::start(2, transport, None);
+    let (d, p) = task(c.dir.path());
+    let config = write(c.dir.path(), "plahx.toml", CONFIG);
+    let out = c.plahx(&[
+        "plan",
+        "-d",
+        s(&d),
+        "-p",
+        s(&p),
+        "--config",
+        s(&config),
+        "--json",
+        "--cluster",
+        &c.url,
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let cluster = json(&out);
+    assert_eq!(cluster["cluster"]["workers"], 2, "both workers ran islands");
+    for w in ["w1", "w2"] {
+        assert_eq!(cluster["cluster"]["transport"][w], transport);
+    }
+    assert!(cluster["cluster"]["bytes_sent"].as_u64().unwrap() > 0);
+    check_valid(&d, &p, &cluster, c.dir.path());
+    assert_eq!(outcome(&cluster), outcome(&in_process(&config, &d, &p)));
+}
+
+#[test]
+fn two_grpc_workers_give_the_in_process_run() {
+    two_workers_give_the_in_process_run("grpc");
+}
+
+#[test]
+fn a_worker_killed_mid_run_loses_nothing() {
+    let c = TestCluster::start(2, "grpc", None);
+    let d = write(c.dir.path(), "gripper.pddl", common::GRIPPER_DOMAIN);
+    let p = write(c.dir.path(), "gripper-8.pddl", &common::gripper_problem(8));
+    // Long enough that the kill lands mid-run: no early stop, 60 generations.
+    let config = write(
+        c.dir.path(),
+        "long.toml",
+        "population = 32\nislands = 4\nmigrate_every = 2\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n",
+    );
+    let mut watch = c
+        .command()
+        .args(["watch", &c.url, "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let plan = c
+        .command()
+        .args([
+            "plan",
+            "-d",
+            s(&d),
+            "-p",
+            s(&p),
+            "--config",
+            s(&config),
+            "--json",
+            "--cluster",
+            &c.url,
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(watch.stdout.take().unwrap()).lines();
+    loop {
+        let line = lines.next().expect("events until generation 2").unwrap();
+        let e: Value = serde_json::from_str(&line).unwrap();
+        if e["kind"] == "generation" && e["event"]["generation"].as_u64().unwrap() >= 2 {
+            break;
+        }
+    }
+    let victim = c.workers[0].id() as i32;
+    // SAFETY: kill(2) on a child we started.
+    unsafe {
+        libc::kill(victim, libc::SIGKILL);
+    }
+    let out = plan.wait_with_output().unwrap();
+    let _ = watch.kill();
+    let _ = watch.wait();
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let cluster = json(&out);
+    assert_eq!(
+        cluster["cluster"]["workers_lost"],
+        serde_json::json!(["w1"])
+    );
+    assert!(cluster["cluster"]["islands_moved"].as_u64().unwrap() >= 1);
+    assert_eq!(
+        cluster["plahx"]["generations"], 60,
+        "the run went on to the end"
+    );
+    check_valid(&d, &p, &cluster, c.dir.path());
+    assert_eq!(outcome(&cluster), outcome(&in_process(&config, &d, &p)));
+}
+
+#[test]
+fn a_wrong_token_is_refused_as_unauthenticated() {
+    let c = TestCluster::start(1, "grpc", Some("right-token"));
+    let (d, p) = common::example_blocksworld();
+    let wrong = write(c.dir.path(), "wrong", "wrong-token");
+    let out = c
+        .command()
+        .args([
+            "plan",
+            "-d",
+            s(&d),
+            "-p",
+            s(&p),
+            "--cluster",
+            &c.url,
+            "--token-file",
+            s(&wrong),
+        ])
+        .output()
+        .unwrap();
+    assert_ne!(code(&out), 0);
+    assert!(
+        stderr(&out).contains("refused the token"),
+        "{}",
+        stderr(&out)
+    );
+    // A worker with the wrong token gives up at once (retrying cannot help).
+    let out = c
+        .command()
+        .args(["worker", "--coordinator", &c.url, "--token-file", s(&wrong)])
+        .output()
+        .unwrap();
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    assert!(
+        stderr(&out).to_lowercase().contains("token"),
+        "{}",
+        stderr(&out)
+    );
+    // The right token works.
+    let out = c.plahx(&["plan", "-d", s(&d), "-p", s(&p), "--cluster", &c.url]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
+
+#[test]
+fn listening_beyond_loopback_needs_a_token() {
+    let out = common::run(&["coordinator", "--listen", "0.0.0.0:0"]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("--token-file"), "{}", stderr(&out));
+}
+
+/// Processes (other than this test) that carry `mark` in their environment.
+fn marked_processes(mark: &str) -> Vec<u32> {
+    let needle = format!("{MARK}={mark}");
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|&pid| pid != std::process::id())
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/environ"))
+                .map(|env| env.split(|&b| b == 0).any(|kv| kv == needle.as_bytes()))
+                .unwrap_or(false)
+        })
+        .collect()
+}
+
+#[test]
+fn single_machine_mode_leaves_no_process_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let mark = dir.path().to_str().unwrap().to_string();
+    let out = common::plahx()
+        .env(MARK, &mark)
+        .args([
+            "cluster",
+            "--workers",
+            "2",
+            "--transport",
+            "grpc",
+            "--",
+            "plan",
+            "--example",
+            "blocksworld",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let report = json(&out);
+    assert_eq!(report["status"], "solved");
+    assert_eq!(report["cluster"]["transport"]["w1"], "grpc");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let left = marked_processes(&mark);
+        if left.is_empty() {
+            break;
+        }
+        assert!(Instant::now() < deadline, "processes left behind: {left:?}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn a_restarted_coordinator_does_not_rerun_finished_jobs() {
+    let mut c = TestCluster::start(1, "grpc", None);
+    let (d, p) = common::example_blocksworld();
+    let first = c.plahx(&[
+        "plan",
+        "-d",
+        s(&d),
+        "-p",
+        s(&p),
+        "--json",
+        "--cluster",
+        &c.url,
+    ]);
+    assert_eq!(code(&first), 0, "{}", stderr(&first));
+    // The coordinator dies; a new one starts on the same state directory.
+    let _ = c.coordinator.kill();
+    let _ = c.coordinator.wait();
+    std::fs::remove_file(c.dir.path().join("ready")).unwrap();
+    c.coordinator = TestCluster::spawn_coordinator(c.dir.path(), None);
+    c.url = format!("http://{}", c.wait_ready());
+    let again = c.plahx(&[
+        "plan",
+        "-d",
+        s(&d),
+        "-p",
+        s(&p),
+        "--json",
+        "--cluster",
+        &c.url,
+    ]);
+    assert_eq!(code(&again), 0, "{}", stderr(&again));
+    assert_eq!(json(&again)["plan"], json(&first)["plan"]);
+    let journal = std::fs::read_to_string(c.dir.path().join("state/jobs.jsonl")).unwrap();
+    let submitted = journal
+        .lines()
+        .filter(|l| l.contains("\"submitted\""))
+        .count();
+    assert_eq!(
+        submitted, 1,
+        "the second submission was answered from the journal:\n{journal}"
+    );
+}
