@@ -1,6 +1,9 @@
 //! Subcommands and the process exit codes they share.
 
 mod bench;
+mod client;
+mod cluster;
+mod daemon;
 mod ground;
 mod llm;
 mod model;
@@ -8,6 +11,7 @@ mod plan;
 mod solve;
 mod translate;
 mod validate;
+mod watch;
 
 use clap::{Parser, Subcommand};
 use plahx_core::pddl::{Diagnostic, LiftedTask, SourceFile};
@@ -101,6 +105,16 @@ enum Command {
     Model(model::ModelArgs),
     /// Benchmarks: generate and import task sets, compare against reference planners.
     Bench(bench::BenchArgs),
+    /// Single-machine cluster: start a coordinator and N workers, run a command against them.
+    Cluster(cluster::ClusterArgs),
+    /// Run the cluster coordinator (jobs, grounding, f_global, archive, islands on workers).
+    Coordinator(daemon::CoordinatorArgs),
+    /// Run a cluster worker (the generations of the islands the coordinator places here).
+    Worker(daemon::WorkerArgs),
+    /// Print a coordinator's events live.
+    Watch(watch::WatchArgs),
+    /// Show a coordinator's workers and jobs.
+    Status(watch::StatusArgs),
 }
 
 pub fn run(cli: Cli) -> Exit {
@@ -112,6 +126,11 @@ pub fn run(cli: Cli) -> Exit {
         Command::Translate(a) => translate::run(*a),
         Command::Model(a) => model::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Cluster(a) => cluster::run(a),
+        Command::Coordinator(a) => daemon::coordinator(a),
+        Command::Worker(a) => daemon::worker(a),
+        Command::Watch(a) => watch::run(a),
+        Command::Status(a) => watch::status(a),
     }
 }
 

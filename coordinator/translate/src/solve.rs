@@ -35,7 +35,9 @@ impl PlanStage for LocalPlanner {
     fn plan(&self, task: &LiftedTask) -> Result<PlanReport, String> {
         let started = Instant::now();
         let ground_task = ground(task);
+        // A message, not the typed error: it may go back to the model as repair feedback.
         plahx_and_validate(task, &ground_task, &self.config, &self.limits, started)
+            .map_err(|e| e.to_string())
     }
 }
 
