@@ -8,3 +8,4 @@ mod corpus;
 mod crosscheck;
 mod domains;
 mod plahx;
+mod translate;

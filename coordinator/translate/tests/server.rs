@@ -61,19 +61,29 @@ fn start() -> Option<(Server, String)> {
         return None;
     }
     let port = free_port();
+    // The server's log goes to a file, shown if it dies before it is healthy.
+    let log = tempfile::NamedTempFile::new().unwrap();
     let child = Command::new("python3")
         .args(["-c", SERVER])
         .arg(&model)
         .arg(port.to_string())
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(log.reopen().unwrap())
         .spawn()
         .unwrap();
-    let server = Server(child);
+    let mut server = Server(child);
     let url = format!("http://127.0.0.1:{port}");
-    let deadline = Instant::now() + Duration::from_secs(120);
+    let deadline = Instant::now() + Duration::from_secs(180);
     let agent = ureq::Agent::new_with_defaults();
     while Instant::now() < deadline {
+        if let Some(status) = server.0.try_wait().unwrap() {
+            let text = std::fs::read_to_string(log.path()).unwrap_or_default();
+            let tail: Vec<&str> = text.lines().rev().take(20).collect();
+            panic!(
+                "xllamacpp exited ({status}) before it was healthy:\n{}",
+                tail.into_iter().rev().collect::<Vec<_>>().join("\n")
+            );
+        }
         if let Ok(r) = agent.get(format!("{url}/health")).call() {
             if r.status() == 200 {
                 return Some((server, format!("{url}/v1")));
@@ -81,7 +91,7 @@ fn start() -> Option<(Server, String)> {
         }
         std::thread::sleep(Duration::from_millis(250));
     }
-    panic!("xllamacpp did not become healthy within 120 s");
+    panic!("xllamacpp did not become healthy within 180 s");
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! The embedded backend: llama.cpp in-process through `llama-cpp-2`, on a GGUF file.
+//! The embedded backend: llama.cpp in-process (through [`super::llama`]), on a GGUF file.
 //!
 //! A llama.cpp context borrows its model, so both live on one worker thread that owns them and
 //! answers [`Job`]s from a channel; the [`Embedded`] handle is `Send` and cheap. The worker keeps
@@ -11,41 +11,23 @@
 //! (SmolLM2 has ChatML), and as [`Prompt::plain`] otherwise. Sampling is greedy at temperature
 //! 0, else temperature + seeded distribution; a GBNF grammar, when given, is the first sampler
 //! of the chain. Generation stops at an end-of-generation token, at the token cap, at the
-//! deadline, or on Ctrl-C — checked after every token.
+//! deadline, or on Ctrl-C — checked after every token, and during a prompt's evaluation by
+//! llama.cpp's abort callback.
 
+use super::llama::{Batch, Context, DecodeError, Model, Sampler, Token};
 use super::{Completion, CompletionRequest, FinishReason, Llm};
 use crate::config::BackendKind;
 use crate::error::TranslateError;
 use crate::prompt::{Message, Prompt};
-use llama_cpp_2::context::params::LlamaContextParams;
-use llama_cpp_2::context::LlamaContext;
-use llama_cpp_2::llama_backend::LlamaBackend;
-use llama_cpp_2::llama_batch::LlamaBatch;
-use llama_cpp_2::model::params::LlamaModelParams;
-use llama_cpp_2::model::{LlamaChatMessage, LlamaChatTemplate, LlamaModel};
-use llama_cpp_2::sampling::LlamaSampler;
-use llama_cpp_2::token::LlamaToken;
-use std::num::NonZeroU32;
+use std::ffi::CString;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Tokens evaluated per `decode` call.
 const BATCH: usize = 512;
-
-/// The process-wide llama.cpp backend (llama.cpp may be initialised once per process).
-fn llama_backend() -> Result<&'static LlamaBackend, TranslateError> {
-    static BACKEND: OnceLock<Result<LlamaBackend, String>> = OnceLock::new();
-    BACKEND
-        .get_or_init(|| {
-            llama_cpp_2::send_logs_to_tracing(llama_cpp_2::LogOptions::default());
-            LlamaBackend::init().map_err(|e| e.to_string())
-        })
-        .as_ref()
-        .map_err(|e| backend_err(format!("cannot initialise llama.cpp: {e}")))
-}
 
 fn backend_err(message: impl Into<String>) -> TranslateError {
     TranslateError::Backend {
@@ -112,13 +94,12 @@ impl Embedded {
                 options.path.display()
             )));
         }
-        let backend = llama_backend()?;
         let (jobs, inbox) = mpsc::channel::<Job>();
         let (ready_tx, ready_rx) = mpsc::channel::<Result<(), String>>();
         let path = options.path.clone();
         std::thread::Builder::new()
             .name("plahx-llama".into())
-            .spawn(move || worker(backend, options, ready_tx, inbox))
+            .spawn(move || worker(options, ready_tx, inbox))
             .map_err(|e| backend_err(format!("cannot start the model thread: {e}")))?;
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(Embedded {
@@ -181,8 +162,8 @@ impl Llm for Embedded {
             deadline: r.deadline,
             cancel: r.cancel.clone(),
         };
-        // The worker checks the deadline after every token; the extra minute covers a single
-        // huge prompt evaluation, which cannot be interrupted.
+        // The worker checks the deadline after every token and during prompt evaluation; the
+        // extra minute is slack for a worker still busy with a previous request.
         let wait = r.deadline.saturating_duration_since(Instant::now()) + Duration::from_secs(60);
         self.ask(|reply| Job::Complete { request, reply }, wait)
             .map_err(backend_err)?
@@ -192,50 +173,39 @@ impl Llm for Embedded {
 
 /// The worker's state between jobs.
 struct Session<'m> {
-    model: &'m LlamaModel,
-    ctx: LlamaContext<'m>,
-    template: Option<LlamaChatTemplate>,
+    model: &'m Model,
+    ctx: Context<'m>,
+    template: Option<CString>,
     /// The tokens whose keys and values are in the KV cache, in order.
-    cached: Vec<LlamaToken>,
+    cached: Vec<Token>,
     prefix_reuse: bool,
 }
 
-fn worker(
-    backend: &'static LlamaBackend,
-    options: EmbeddedOptions,
-    ready: Sender<Result<(), String>>,
-    inbox: Receiver<Job>,
-) {
-    let model =
-        match LlamaModel::load_from_file(backend, &options.path, &LlamaModelParams::default()) {
-            Ok(m) => m,
-            Err(e) => {
-                let _ = ready.send(Err(format!("cannot load {}: {e}", options.path.display())));
-                return;
-            }
-        };
+fn worker(options: EmbeddedOptions, ready: Sender<Result<(), String>>, inbox: Receiver<Job>) {
+    let model = match Model::load(&options.path) {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = ready.send(Err(e));
+            return;
+        }
+    };
     let threads = if options.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         options.threads
     } as i32;
-    let n_ctx = options.context.min(model.n_ctx_train() as usize).max(64) as u32;
-    let params = LlamaContextParams::default()
-        .with_n_ctx(NonZeroU32::new(n_ctx))
-        .with_n_batch(BATCH as u32)
-        .with_n_threads(threads)
-        .with_n_threads_batch(threads);
-    let ctx = match model.new_context(backend, params) {
+    let n_ctx = options.context.min(model.n_ctx_train()).max(64) as u32;
+    let ctx = match Context::new(&model, n_ctx, BATCH as u32, threads) {
         Ok(c) => c,
         Err(e) => {
-            let _ = ready.send(Err(format!("cannot create a llama.cpp context: {e}")));
+            let _ = ready.send(Err(e));
             return;
         }
     };
     let mut session = Session {
         model: &model,
         ctx,
-        template: model.chat_template(None).ok(),
+        template: model.chat_template(),
         cached: Vec::new(),
         prefix_reuse: options.prefix_reuse,
     };
@@ -249,7 +219,7 @@ fn worker(
                 let r = session.complete(&request);
                 if r.is_err() {
                     // The KV cache may hold a partial evaluation: forget it.
-                    session.ctx.clear_kv_cache();
+                    session.ctx.clear();
                     session.cached.clear();
                 }
                 let _ = reply.send(r);
@@ -266,53 +236,30 @@ impl Session<'_> {
             }
             .plain());
         };
-        let chat: Vec<LlamaChatMessage> = messages
+        let chat: Vec<(&str, &str)> = messages
             .iter()
-            .map(|m| LlamaChatMessage::new(m.role.name().to_string(), m.content.clone()))
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("a message cannot be passed to llama.cpp: {e}"))?;
+            .map(|m| (m.role.name(), m.content.as_str()))
+            .collect();
         self.model
-            .apply_chat_template(t, &chat, true)
+            .apply_chat_template(t, &chat)
             .map_err(|e| format!("the model's chat template failed: {e}"))
     }
 
-    fn tokenize(&self, messages: &[Message]) -> Result<Vec<LlamaToken>, String> {
-        let text = self.render(messages)?;
-        Ok(self.model.vocab().tokenize(text.as_bytes(), true, true))
-    }
-
-    fn sampler(&self, r: &Request) -> Result<LlamaSampler, String> {
-        let mut chain = Vec::new();
-        if let Some(g) = &r.grammar {
-            chain.push(
-                LlamaSampler::grammar(self.model, g, "root")
-                    .map_err(|e| format!("llama.cpp refused the grammar: {e}"))?,
-            );
-        }
-        if r.temperature <= 0.0 {
-            chain.push(LlamaSampler::greedy());
-        } else {
-            chain.push(LlamaSampler::temp(r.temperature));
-            chain.push(LlamaSampler::dist(r.seed));
-        }
-        Ok(LlamaSampler::chain_simple(chain))
+    fn tokenize(&self, messages: &[Message]) -> Result<Vec<Token>, String> {
+        self.model.tokenize(&self.render(messages)?)
     }
 
     /// Evaluates `tokens` at positions `from..`, logits for the last one only.
-    fn evaluate(&mut self, tokens: &[LlamaToken], from: usize) -> Result<(), String> {
-        let mut batch = LlamaBatch::new(BATCH, 1);
+    fn evaluate(&mut self, tokens: &[Token], from: usize) -> Result<(), String> {
+        let mut batch = Batch::new(BATCH);
         let mut pos = from;
         for chunk in tokens.chunks(BATCH) {
             batch.clear();
             for (i, &t) in chunk.iter().enumerate() {
                 let last = pos + i + 1 == from + tokens.len();
-                batch
-                    .add(t, (pos + i) as i32, &[0], last)
-                    .map_err(|e| format!("batch: {e}"))?;
+                batch.push(t, pos + i, last)?;
             }
-            self.ctx
-                .decode(&mut batch)
-                .map_err(|e| format!("llama.cpp decode failed: {e}"))?;
+            self.ctx.decode(&batch).map_err(decode_failure)?;
             pos += chunk.len();
         }
         Ok(())
@@ -320,13 +267,14 @@ impl Session<'_> {
 
     fn complete(&mut self, r: &Request) -> Result<Completion, String> {
         let prompt = self.tokenize(&r.messages)?;
-        let n_ctx = self.ctx.n_ctx() as usize;
+        let n_ctx = self.ctx.n_ctx();
         if prompt.len() >= n_ctx {
             return Err(format!(
                 "the prompt has {} tokens, the context {n_ctx}",
                 prompt.len()
             ));
         }
+        self.ctx.abort().arm(r.deadline, r.cancel.clone());
         // Reuse the common prefix, but evaluate at least the last prompt token (its logits
         // start the generation).
         let keep = if self.prefix_reuse {
@@ -335,53 +283,70 @@ impl Session<'_> {
             0
         };
         if keep == 0 {
-            self.ctx.clear_kv_cache();
+            self.ctx.clear();
         } else {
-            self.ctx
-                .clear_kv_cache_seq(Some(0), Some(keep as u32), None)
-                .map_err(|e| format!("KV cache: {e}"))?;
+            self.ctx.truncate(keep)?;
         }
         self.cached.truncate(keep);
         let started = Instant::now();
-        self.evaluate(&prompt[keep..], keep)?;
+        if let Err(e) = self.evaluate(&prompt[keep..], keep) {
+            // Whatever was evaluated of this prompt is in the cache but not in `cached`.
+            self.ctx.clear();
+            self.cached.clear();
+            if !cancelled(r) && Instant::now() >= r.deadline {
+                // The wall-clock cap fell inside the prompt: an empty, timed-out answer.
+                return Ok(Completion {
+                    text: String::new(),
+                    prompt_tokens: prompt.len(),
+                    completion_tokens: 0,
+                    finish: FinishReason::Timeout,
+                    prompt_seconds: started.elapsed().as_secs_f64(),
+                    generation_seconds: 0.0,
+                    reused_prompt_tokens: keep,
+                    cached: false,
+                });
+            }
+            return Err(e);
+        }
         self.cached = prompt.clone();
         let prompt_seconds = started.elapsed().as_secs_f64();
 
-        let mut sampler = self.sampler(r)?;
-        let vocab = self.model.vocab();
+        let mut sampler = Sampler::new(self.model, r.grammar.as_deref(), r.temperature, r.seed)?;
         let budget = r.max_tokens.min(n_ctx - prompt.len());
         let mut bytes = Vec::new();
         let mut generated = 0usize;
         let mut finish = FinishReason::Length;
         let gen_started = Instant::now();
-        let mut batch = LlamaBatch::new(1, 1);
+        let mut batch = Batch::new(1);
         while generated < budget {
-            if r.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+            if cancelled(r) {
                 return Err("interrupted".into());
             }
             if Instant::now() >= r.deadline {
                 finish = FinishReason::Timeout;
                 break;
             }
-            // -1: the last evaluated position (the only one with logits).
-            let token = sampler.sample(&self.ctx, -1);
-            if vocab.is_eog(token) {
+            let token = sampler.sample(&mut self.ctx);
+            if self.model.is_end_of_generation(token) {
                 finish = FinishReason::Stop;
                 break;
             }
-            bytes.extend(vocab.token_to_piece(token, false, None));
+            bytes.extend(self.model.piece(token));
             generated += 1;
             if generated == budget {
                 break;
             }
             batch.clear();
-            batch
-                .add(token, self.cached.len() as i32, &[0], true)
-                .map_err(|e| format!("batch: {e}"))?;
-            self.ctx
-                .decode(&mut batch)
-                .map_err(|e| format!("llama.cpp decode failed: {e}"))?;
-            self.cached.push(token);
+            batch.push(token, self.cached.len(), true)?;
+            match self.ctx.decode(&batch) {
+                Ok(()) => self.cached.push(token),
+                // The deadline passed while evaluating this token: the answer so far stands.
+                Err(DecodeError::Aborted) if !cancelled(r) => {
+                    finish = FinishReason::Timeout;
+                    break;
+                }
+                Err(e) => return Err(decode_failure(e)),
+            }
         }
         Ok(Completion {
             text: String::from_utf8_lossy(&bytes).into_owned(),
@@ -396,6 +361,17 @@ impl Session<'_> {
     }
 }
 
-fn common_prefix(a: &[LlamaToken], b: &[LlamaToken]) -> usize {
+fn cancelled(r: &Request) -> bool {
+    r.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
+}
+
+fn decode_failure(e: DecodeError) -> String {
+    match e {
+        DecodeError::Aborted => "interrupted (wall-clock cap or Ctrl-C) while evaluating".into(),
+        DecodeError::Failed(code) => format!("llama.cpp decode failed (code {code})"),
+    }
+}
+
+fn common_prefix(a: &[Token], b: &[Token]) -> usize {
     a.iter().zip(b).take_while(|(x, y)| x == y).count()
 }

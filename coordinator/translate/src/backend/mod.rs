@@ -1,7 +1,8 @@
 //! The language-model backends behind one trait, [`Llm`].
 //!
-//! - [`embedded`]: llama.cpp in-process (the `llama-cpp-2` crate) on a GGUF file, on a worker
-//!   thread that owns the model and keeps the KV cache of the last prompt for prefix reuse;
+//! - [`embedded`]: llama.cpp in-process (our thin [`llama`] layer over `llama-cpp-sys-2`) on a
+//!   GGUF file, on a worker thread that owns the model and keeps the KV cache of the last
+//!   prompt for prefix reuse;
 //! - [`openai`]: any OpenAI-compatible chat-completions server over HTTP;
 //! - [`oracle`]: the ground truth, so that planning can be measured on its own.
 //!
@@ -11,6 +12,8 @@
 
 #[cfg(feature = "embedded")]
 pub mod embedded;
+#[cfg(feature = "embedded")]
+pub mod llama;
 pub mod openai;
 pub mod oracle;
 

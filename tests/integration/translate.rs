@@ -1,0 +1,316 @@
+//! The translation stage through the binary: `plahx translate`, `plahx solve` and `plahx model`.
+//!
+//! Tasks are drawn from the benchmark generator (`plahx_domains::generate::candidate`), so each
+//! comes with its ground-truth Z and problem. The oracle backend runs every paper domain end to
+//! end, and each printed plan is checked again by `plahx validate` on the *ground-truth*
+//! problem. The embedded default (SmolLM2-135M) runs once, with a small prompt and token cap:
+//! it cannot translate, and the test holds it to reporting that honestly. Every run uses a
+//! temporary cache directory, so nothing is written to the user's cache.
+
+use crate::common::{self, code, json};
+use plahx_core::abstraction::Abstraction;
+use plahx_domains::generate::{candidate, Instance};
+use plahx_domains::Domain;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Exit code of a failed translation (see `plahx solve --help`).
+const EXIT_TRANSLATION_FAILED: i32 = 3;
+/// Exit code of bad input.
+const EXIT_INPUT_ERROR: i32 = 2;
+
+/// The first accepted benchmark instance of `domain` (seed 0).
+fn instance(domain: Domain) -> Instance {
+    (0..200)
+        .find_map(|k| candidate(domain, 0, k).expect("the generator is consistent"))
+        .expect("an instance among the first 200 candidates")
+}
+
+/// `plahx` with its cache in `cache` (models, completions).
+fn plahx_in(cache: &Path) -> Command {
+    let mut c = common::plahx();
+    c.env("PLAHX_CACHE_DIR", cache);
+    c
+}
+
+/// Z with its objects and facts sorted: the oracle lists facts in its own order.
+fn canonical(z: &Abstraction) -> Vec<Vec<String>> {
+    let sorted = |items: Vec<String>| {
+        let mut v = items;
+        v.sort();
+        v
+    };
+    vec![
+        sorted(z.objects.iter().map(|o| format!("{o:?}")).collect()),
+        sorted(z.init.iter().map(|l| format!("{l:?}")).collect()),
+        sorted(z.goal.iter().map(|l| format!("{l:?}")).collect()),
+    ]
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn oracle_translates_and_solves_every_paper_domain_with_a_validated_plan() {
+    let tmp = tempfile::tempdir().unwrap();
+    for d in Domain::ALL {
+        let inst = instance(d);
+        let task = common::write(tmp.path(), &format!("{d}.txt"), &inst.task.file_text());
+
+        // The first stage alone: Z, checked, and equal to the ground truth.
+        let o = plahx_in(tmp.path())
+            .args([
+                "translate",
+                "--domain",
+                d.name(),
+                "--llm",
+                "oracle",
+                "--json",
+            ])
+            .arg("--task-file")
+            .arg(&task)
+            .output()
+            .unwrap();
+        assert_eq!(code(&o), 0, "{d}: {}", stderr(&o));
+        let t = json(&o);
+        assert!(t["failure"].is_null(), "{d}: {t}");
+        let z: Abstraction = serde_json::from_value(t["z"].clone()).expect("z");
+        assert_eq!(
+            canonical(&z),
+            canonical(&inst.abstraction),
+            "{d}: the oracle's Z is the benchmark's (up to fact order)"
+        );
+
+        // Both stages: a plan, which must also pass on the ground-truth problem.
+        let o = plahx_in(tmp.path())
+            .args(["solve", "--domain", d.name(), "--llm", "oracle", "--json"])
+            .arg("--task-file")
+            .arg(&task)
+            .output()
+            .unwrap();
+        assert_eq!(code(&o), 0, "{d}: {}", stderr(&o));
+        let r = json(&o);
+        assert_eq!(r["status"], "success", "{d}: {r}");
+        assert!(r["error_class"].is_null(), "{d}: {r}");
+        let plan: Vec<&str> = r["plan"]
+            .as_array()
+            .expect("plan")
+            .iter()
+            .map(|a| a.as_str().expect("action string"))
+            .collect();
+        assert!(!plan.is_empty(), "{d}: {r}");
+        assert!(
+            plan.len() >= inst.measures.optimal_length,
+            "{d}: shorter than optimal"
+        );
+        for key in ["translate_s", "plan_s", "total_s"] {
+            assert!(r["times"][key].as_f64().is_some(), "{d}: times.{key}: {r}");
+        }
+        assert_eq!(
+            r["z"].as_str().map(str::trim),
+            Some(z.to_string().trim()),
+            "{d}: solve prints the Z translate printed"
+        );
+
+        let domain = common::write(tmp.path(), &format!("{d}-domain.pddl"), d.pddl());
+        let problem = common::write(tmp.path(), &format!("{d}-problem.pddl"), &inst.problem);
+        let plan_file = common::write(tmp.path(), &format!("{d}.plan"), &plan.join("\n"));
+        let v = common::plahx()
+            .arg("validate")
+            .arg("-d")
+            .arg(&domain)
+            .arg("-p")
+            .arg(&problem)
+            .arg("--plan")
+            .arg(&plan_file)
+            .output()
+            .unwrap();
+        assert_eq!(
+            code(&v),
+            0,
+            "{d}: ground truth rejects the plan: {}",
+            stderr(&v)
+        );
+    }
+}
+
+#[test]
+fn solve_prints_a_plain_plan_and_translate_prints_z_without_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let inst = instance(Domain::Hanoi);
+    let text = inst.task.file_text();
+    let o = plahx_in(tmp.path())
+        .args(["solve", "--domain", "hanoi", "--llm", "oracle", &text])
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.lines().any(|l| l.starts_with('('))
+            && out
+                .lines()
+                .all(|l| l.starts_with('(') || l.starts_with(';')),
+        "stdout is the plan, one action a line (and `;` comments):\n{out}"
+    );
+    assert!(
+        stderr(&o).contains("solved: plan of length"),
+        "{}",
+        stderr(&o)
+    );
+
+    let o = plahx_in(tmp.path())
+        .args(["translate", "--domain", "hanoi", "--llm", "oracle", &text])
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("(:objects"));
+    assert!(stderr(&o).contains("checked"), "{}", stderr(&o));
+}
+
+#[test]
+fn empty_and_absurd_task_texts_get_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: [(&str, &str); 4] = [
+        ("", "empty"),
+        ("   \n\t ", "empty"),
+        ("!!! ??? 42", "no words"),
+        ("[Goal] Stack b1\u{7}.", "control character"),
+    ];
+    for (text, why) in cases {
+        for cmd in ["solve", "translate"] {
+            let o = plahx_in(tmp.path())
+                .args([cmd, "--domain", "blocks", "--llm", "oracle", "--", text])
+                .output()
+                .unwrap();
+            assert_eq!(code(&o), EXIT_INPUT_ERROR, "{cmd} {text:?}: {}", stderr(&o));
+            assert!(stderr(&o).contains(why), "{cmd} {text:?}: {}", stderr(&o));
+            assert!(o.stdout.is_empty(), "{cmd} {text:?}");
+        }
+    }
+    // Words, but not a task the oracle can read: refused with the reader's reason.
+    let o = plahx_in(tmp.path())
+        .args(["solve", "--domain", "blocks", "--llm", "oracle"])
+        .arg("Please sing me a song about the sea. It should rhyme.")
+        .output()
+        .unwrap();
+    assert_ne!(code(&o), 0);
+    assert!(
+        stderr(&o).contains("cannot read this task"),
+        "{}",
+        stderr(&o)
+    );
+    // An unknown domain name is an input error naming the choices.
+    let o = plahx_in(tmp.path())
+        .args([
+            "solve",
+            "--domain",
+            "sokoban",
+            "--llm",
+            "oracle",
+            "Push the box.",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), EXIT_INPUT_ERROR, "{}", stderr(&o));
+    assert!(stderr(&o).contains("blocks"), "{}", stderr(&o));
+}
+
+#[test]
+fn model_path_prints_the_cached_location_and_says_when_it_is_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = plahx_in(tmp.path())
+        .args(["model", "path"])
+        .output()
+        .unwrap();
+    let printed = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
+    assert!(
+        printed.starts_with(tmp.path().join("models")),
+        "{printed:?}"
+    );
+    assert_eq!(printed.extension().and_then(|e| e.to_str()), Some("gguf"));
+    assert_eq!(code(&o), 1, "missing model: {}", stderr(&o));
+    assert!(stderr(&o).contains("plahx model fetch"), "{}", stderr(&o));
+
+    // Once a file is there, the same path and exit 0 (the path is where fetch would put it;
+    // `model path` does not verify the file, `fetch` does).
+    std::fs::create_dir_all(printed.parent().unwrap()).unwrap();
+    std::fs::write(&printed, b"GGUF").unwrap();
+    let o = plahx_in(tmp.path())
+        .args(["model", "path"])
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(
+        PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()),
+        printed
+    );
+    let o = plahx_in(tmp.path())
+        .args(["model", "list"])
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(printed.to_str().unwrap()),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+/// The default model as `plahx model fetch` caches it (the user's cache, not a temporary one).
+fn default_model() -> Option<PathBuf> {
+    let o = common::run(&["model", "path"]);
+    let p = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
+    p.is_file().then_some(p)
+}
+
+#[test]
+fn solve_with_the_small_embedded_default_reports_its_failure_class() {
+    if !cfg!(feature = "embedded") {
+        return common::skip("built without the `embedded` feature");
+    }
+    let Some(model) = default_model() else {
+        return common::skip("the default model is not fetched (run `plahx model fetch`)");
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let inst = instance(Domain::Blocks);
+    // Small on purpose: one demonstration and a 64-token cap keep this to seconds.
+    let o = plahx_in(tmp.path())
+        .args(["solve", "--domain", "blocks", "--json", "--no-cache"])
+        .args(["--shots", "1", "--max-tokens", "64", "--context", "2048"])
+        .arg("--model-path")
+        .arg(&model)
+        .arg(inst.task.file_text())
+        .output()
+        .unwrap();
+    let r = json(&o);
+    let status = r["status"].as_str().expect("status");
+    let classes = [
+        "syntax_error",
+        "semantic_error",
+        "plan_invalid",
+        "success",
+        "context_overflow",
+        "domain_drift",
+    ];
+    assert!(classes.contains(&status), "{r}");
+    assert!(r["tokens"]["prompt"].as_u64().unwrap() > 50, "{r}");
+    let completion = r["tokens"]["completion"].as_u64().unwrap();
+    assert!((1..=64).contains(&completion), "{r}");
+    if status == "success" {
+        // Possible in principle; then the plan must be real.
+        assert_eq!(code(&o), 0);
+        assert!(!r["plan"].as_array().unwrap().is_empty());
+    } else {
+        assert_eq!(r["error_class"].as_str(), Some(status), "{r}");
+        assert!(
+            r["error"]["message"]
+                .as_str()
+                .is_some_and(|m| !m.is_empty()),
+            "{r}"
+        );
+        assert!(r["plan"].as_array().unwrap().is_empty(), "{r}");
+        if status != "plan_invalid" {
+            assert_eq!(code(&o), EXIT_TRANSLATION_FAILED, "{}", stderr(&o));
+        }
+    }
+}
