@@ -58,11 +58,14 @@ pub struct ClusterArchipelago {
     has_task: BTreeSet<String>,
     snapshots: BTreeMap<IslandId, v1::IslandSnapshot>,
     names: BTreeMap<String, String>,
+    /// The workers this job may place islands on (claimed for it; grows after a loss).
+    allowed: BTreeSet<String>,
     pub stats: ClusterStats,
 }
 
 impl ClusterArchipelago {
-    /// Places the islands (sizes by id) on the live workers and sends them out.
+    /// Places the islands (sizes by id) on `workers` and sends them out.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         shared: Arc<Shared>,
         job: String,
@@ -71,6 +74,7 @@ impl ClusterArchipelago {
         task_bytes: Vec<u8>,
         config_toml: String,
         sizes: Vec<usize>,
+        workers: Vec<String>,
     ) -> Result<ClusterArchipelago, PlahxError> {
         let mut a = ClusterArchipelago {
             shared,
@@ -84,6 +88,7 @@ impl ClusterArchipelago {
             has_task: BTreeSet::new(),
             snapshots: BTreeMap::new(),
             names: BTreeMap::new(),
+            allowed: workers.into_iter().collect(),
             stats: ClusterStats::default(),
         };
         let islands: Vec<IslandId> = (0..a.sizes.len() as IslandId).collect();
@@ -91,8 +96,14 @@ impl ClusterArchipelago {
         Ok(a)
     }
 
+    /// The live workers this job may use.
     fn live_workers(&self) -> Vec<WorkerEntry> {
-        self.shared.registry().live()
+        self.shared
+            .registry()
+            .live()
+            .into_iter()
+            .filter(|w| self.allowed.contains(&w.id))
+            .collect()
     }
 
     fn outbox(&self, worker: &str) -> Option<Outbox> {
@@ -150,13 +161,18 @@ impl ClusterArchipelago {
         Ok(())
     }
 
-    /// Live workers, waiting up to the coordinator's `worker_wait` for a first one.
-    fn wait_for_workers(&self) -> Result<Vec<WorkerEntry>, PlahxError> {
+    /// The job's live workers; when none is left, a free (or else a busy) one is claimed,
+    /// waiting up to the coordinator's `worker_wait` for one to join.
+    fn wait_for_workers(&mut self) -> Result<Vec<WorkerEntry>, PlahxError> {
         let deadline = Instant::now() + self.shared.options.worker_wait;
         loop {
             let live = self.live_workers();
             if !live.is_empty() {
                 return Ok(live);
+            }
+            if let Some(w) = self.shared.claim_worker(&self.job, true) {
+                self.allowed.insert(w);
+                continue;
             }
             if Instant::now() >= deadline || self.cancel.load(Ordering::Relaxed) {
                 return Err(PlahxError::Transport(format!(

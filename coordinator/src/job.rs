@@ -141,12 +141,57 @@ impl RunObserver for Observer {
 }
 
 /// Runs a job to its outcome (blocking: call from a blocking thread).
+/// Whether a job's islands go to several workers. `always` and `never` are the user's;
+/// `auto` (the default for sweeps) spreads only a job whose generations are long enough for
+/// the barrier's round trip not to matter, and only when no other job is waiting for the
+/// workers it would take (whole jobs on separate workers make a sweep faster than one job
+/// on all of them). DESIGN.md explains the rule.
+fn spreads(shared: &Shared, spec: &v1::JobSpec, task: &GroundTask) -> Result<bool, JobError> {
+    if spec.planner != "plahx" {
+        return Ok(false);
+    }
+    match spec.spread.as_str() {
+        "always" => return Ok(true),
+        "never" => return Ok(false),
+        _ => {}
+    }
+    let config = plahx_config(spec)?;
+    if config.islands < 2 || shared.has_queued() || shared.registry().free().is_empty() {
+        return Ok(false);
+    }
+    Ok(generation_seconds(task, &config) >= SPREAD_ABOVE_SECONDS)
+}
+
+/// A generation shorter than this runs whole on one worker under `auto`.
+pub const SPREAD_ABOVE_SECONDS: f64 = 0.05;
+
+/// A rough cost of one generation: N_pop local searches of up to 2000 expansions, each
+/// expansion about four evaluations of hFF, timed on s_I over all actions (an overestimate:
+/// subspaces are smaller).
+pub fn generation_seconds(task: &GroundTask, config: &PlahxConfig) -> f64 {
+    use plahx_core::heuristic::{FfHeuristic, Heuristic};
+    use plahx_core::search::SearchTask;
+    let view = SearchTask::new(task);
+    let mut h = FfHeuristic::new(&view);
+    let s = view.initial_state();
+    let probes = 16;
+    let t = Instant::now();
+    for _ in 0..probes {
+        std::hint::black_box(h.evaluate(&s));
+    }
+    let per_eval = t.elapsed().as_secs_f64() / probes as f64;
+    per_eval * 4.0 * config.local_expansions.min(2000) as f64 * config.population as f64
+}
+
+/// Runs a job to its outcome on `first` (a worker the scheduler claimed for it) and, if it
+/// spreads, every other free worker (blocking: call from a blocking thread).
 pub fn run(
     shared: Arc<Shared>,
     job: String,
     spec: v1::JobSpec,
     inbox: Receiver<JobInput>,
     cancel: Arc<AtomicBool>,
+    first: String,
 ) -> JobOutcome {
     let started = Instant::now();
     let result = (|| {
@@ -165,10 +210,16 @@ pub fn run(
                     .collect(),
             }),
         );
-        if spec.planner == "plahx" && spec.spread != "never" {
-            spread(&shared, &job, &spec, &prepared, inbox, cancel, started)
+        if spreads(&shared, &spec, &prepared.task)? {
+            let mut workers = vec![first];
+            while let Some(w) = shared.claim_worker(&job, false) {
+                workers.push(w);
+            }
+            spread(
+                &shared, &job, &spec, &prepared, inbox, cancel, started, workers,
+            )
         } else {
-            whole(&shared, &job, &spec, &prepared, inbox, cancel)
+            whole(&shared, &job, &spec, &prepared, inbox, cancel, first)
         }
     })();
     match result {
@@ -188,6 +239,7 @@ fn with_cluster(report: &PlanReport, stats: &ClusterStats) -> String {
 }
 
 /// The islands on the workers, the driver here.
+#[allow(clippy::too_many_arguments)]
 fn spread(
     shared: &Arc<Shared>,
     job: &str,
@@ -196,6 +248,7 @@ fn spread(
     inbox: Receiver<JobInput>,
     cancel: Arc<AtomicBool>,
     started: Instant,
+    workers: Vec<String>,
 ) -> Result<String, JobError> {
     let config = plahx_config(spec)?;
     let task_bytes =
@@ -209,6 +262,7 @@ fn spread(
         task_bytes,
         spec.config_toml.clone(),
         sizes,
+        workers,
     )?;
     let limits = RunLimits {
         time: spec.time_limit_s.map(Duration::from_secs_f64),
@@ -225,7 +279,8 @@ fn spread(
     Ok(with_cluster(&report, &islands.stats))
 }
 
-/// The whole job on one worker; its plan is checked here.
+/// The whole job on one worker; its plan is checked here. A lost worker's job starts again
+/// on another (a whole job has no state worth keeping).
 fn whole(
     shared: &Arc<Shared>,
     job: &str,
@@ -233,22 +288,15 @@ fn whole(
     p: &Prepared,
     inbox: Receiver<JobInput>,
     cancel: Arc<AtomicBool>,
+    first: String,
 ) -> Result<String, JobError> {
-    let deadline = Instant::now() + shared.options.worker_wait;
+    let mut worker = first;
     loop {
-        let worker = shared
-            .registry()
-            .live()
-            .into_iter()
-            .min_by_key(|w| w.id.clone());
-        let Some(worker) = worker else {
-            if Instant::now() >= deadline {
-                return Err(JobError::Resource("no worker is connected".into()));
-            }
-            std::thread::sleep(Duration::from_millis(50));
+        let Some(entry) = shared.registry().get(&worker).cloned() else {
+            worker = wait_for_worker(shared, job, &inbox, &cancel)?;
             continue;
         };
-        let outbox = worker.outbox.clone().expect("live workers have an outbox");
+        let outbox = entry.outbox.clone().expect("claimed workers are attached");
         outbox.control(Body::RunJob(v1::RunJob {
             job_id: job.to_string(),
             spec: Some(spec.clone()),
@@ -258,28 +306,33 @@ fn whole(
             messages_sent: 1,
             ..Default::default()
         };
-        stats.transport.insert(worker.name.clone(), "grpc".into());
+        stats.transport.insert(entry.name.clone(), "grpc".into());
+        let mut cancel_sent = false;
         loop {
-            if cancel.load(Ordering::Relaxed) {
+            if cancel.load(Ordering::Relaxed) && !cancel_sent {
+                cancel_sent = true;
                 outbox.control(Body::EndJob(v1::EndJob {
                     job_id: job.to_string(),
                 }));
             }
             match inbox.recv_timeout(Duration::from_millis(100)) {
-                Ok(JobInput::JobDone { worker: w, done }) if w == worker.id => {
+                Ok(JobInput::JobDone { worker: w, done }) if w == worker => {
+                    outbox.control(Body::EndJob(v1::EndJob {
+                        job_id: job.to_string(),
+                    }));
                     stats.messages_received += 1;
                     stats.worker_busy_seconds = done.cpu_seconds;
                     return checked_report(p, &done.report_json, &stats);
                 }
-                Ok(JobInput::JobFailed { worker: w, failed }) if w == worker.id => {
+                Ok(JobInput::JobFailed { worker: w, failed }) if w == worker => {
                     return Err(JobError::Internal(format!(
                         "worker {}: {}",
-                        worker.name, failed.reason
+                        entry.name, failed.reason
                     )));
                 }
-                Ok(JobInput::WorkerLost { worker: w, .. }) if w == worker.id => {
-                    // Requeue on another worker: a whole job has no state worth keeping.
-                    tracing::warn!(job, "worker lost during a whole job; requeued");
+                Ok(JobInput::WorkerLost { worker: w, .. }) if w == worker => {
+                    tracing::warn!(job, worker = %entry.name, "worker lost during a whole job; it starts again elsewhere");
+                    worker = wait_for_worker(shared, job, &inbox, &cancel)?;
                     break;
                 }
                 Ok(_) | Err(RecvTimeoutError::Timeout) => {}
@@ -290,6 +343,28 @@ fn whole(
                 }
             }
         }
+    }
+}
+
+/// A worker for a job whose worker was lost: a free one, else a busy one, else the next to
+/// join (up to the coordinator's `worker_wait`).
+fn wait_for_worker(
+    shared: &Shared,
+    job: &str,
+    inbox: &Receiver<JobInput>,
+    cancel: &AtomicBool,
+) -> Result<String, JobError> {
+    let deadline = Instant::now() + shared.options.worker_wait;
+    loop {
+        if let Some(w) = shared.claim_worker(job, true) {
+            return Ok(w);
+        }
+        if Instant::now() >= deadline || cancel.load(Ordering::Relaxed) {
+            return Err(JobError::Resource(
+                "every worker was lost and none joined".into(),
+            ));
+        }
+        let _ = inbox.recv_timeout(Duration::from_millis(50));
     }
 }
 

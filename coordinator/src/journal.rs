@@ -3,9 +3,11 @@
 //! which jobs finished (and does not run them again) and what each archived.
 //!
 //! Lines: `{"job": ID, "event": "submitted" | "plan" | "finished", "unix_ms": T, …}`. A
-//! `finished` line carries the job's result; a `plan` line one archived plan (cost, source).
-//! A line cut short by a crash is skipped on reading.
+//! `submitted` line carries the whole job spec (so a restarted coordinator can run a job that
+//! did not finish), a `finished` line the job's result, a `plan` line one archived plan (cost,
+//! source). A line cut short by a crash is skipped on reading.
 
+use plahx_proto::v1;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
@@ -20,6 +22,55 @@ pub struct JobOutcome {
     pub error_class: String,
 }
 
+/// A job spec as the journal keeps it (the fields of `v1::JobSpec`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpecRecord {
+    pub domain_name: String,
+    pub domain_pddl: String,
+    pub problem_name: String,
+    pub problem_pddl: String,
+    pub planner: String,
+    pub config_toml: String,
+    pub heuristic: String,
+    pub time_limit_s: Option<f64>,
+    pub node_limit: Option<u64>,
+    pub spread: String,
+}
+
+impl From<&v1::JobSpec> for SpecRecord {
+    fn from(s: &v1::JobSpec) -> Self {
+        SpecRecord {
+            domain_name: s.domain_name.clone(),
+            domain_pddl: s.domain_pddl.clone(),
+            problem_name: s.problem_name.clone(),
+            problem_pddl: s.problem_pddl.clone(),
+            planner: s.planner.clone(),
+            config_toml: s.config_toml.clone(),
+            heuristic: s.heuristic.clone(),
+            time_limit_s: s.time_limit_s,
+            node_limit: s.node_limit,
+            spread: s.spread.clone(),
+        }
+    }
+}
+
+impl From<SpecRecord> for v1::JobSpec {
+    fn from(s: SpecRecord) -> Self {
+        v1::JobSpec {
+            domain_name: s.domain_name,
+            domain_pddl: s.domain_pddl,
+            problem_name: s.problem_name,
+            problem_pddl: s.problem_pddl,
+            planner: s.planner,
+            config_toml: s.config_toml,
+            heuristic: s.heuristic,
+            time_limit_s: s.time_limit_s,
+            node_limit: s.node_limit,
+            spread: s.spread,
+        }
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 struct Line {
     job: String,
@@ -29,6 +80,8 @@ struct Line {
     outcome: Option<JobOutcome>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     detail: Option<serde_json::Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    spec: Option<SpecRecord>,
 }
 
 /// The open journal.
@@ -36,6 +89,8 @@ pub struct Journal {
     path: PathBuf,
     file: File,
     finished: BTreeMap<String, JobOutcome>,
+    /// Submitted, not finished, in submission order.
+    unfinished: Vec<(String, SpecRecord)>,
 }
 
 fn now_ms() -> u128 {
@@ -51,6 +106,7 @@ impl Journal {
         std::fs::create_dir_all(dir)?;
         let path = dir.join("jobs.jsonl");
         let mut finished = BTreeMap::new();
+        let mut submitted: Vec<(String, SpecRecord)> = Vec::new();
         if path.exists() {
             for line in BufReader::new(File::open(&path)?).lines() {
                 let Ok(line) = line else { break };
@@ -58,10 +114,12 @@ impl Journal {
                     tracing::warn!(file = %path.display(), "skipping a damaged journal line");
                     continue;
                 };
-                if l.event == "finished" {
-                    if let Some(o) = l.outcome {
+                match (l.event.as_str(), l.outcome, l.spec) {
+                    ("finished", Some(o), _) => {
                         finished.insert(l.job, o);
                     }
+                    ("submitted", _, Some(spec)) => submitted.push((l.job, spec)),
+                    _ => {}
                 }
             }
         }
@@ -71,10 +129,16 @@ impl Journal {
         if !ends_cleanly {
             file.write_all(b"\n")?;
         }
+        let mut seen = std::collections::BTreeSet::new();
+        let unfinished = submitted
+            .into_iter()
+            .filter(|(job, _)| !finished.contains_key(job) && seen.insert(job.clone()))
+            .collect();
         Ok(Journal {
             path,
             file,
             finished,
+            unfinished,
         })
     }
 
@@ -85,6 +149,11 @@ impl Journal {
     /// The outcome of a job that finished in this or an earlier life of the coordinator.
     pub fn finished(&self, job: &str) -> Option<&JobOutcome> {
         self.finished.get(job)
+    }
+
+    /// Jobs submitted in an earlier life that never finished (to be run again), once each.
+    pub fn take_unfinished(&mut self) -> Vec<(String, SpecRecord)> {
+        std::mem::take(&mut self.unfinished)
     }
 
     pub fn finished_count(&self) -> usize {
@@ -104,16 +173,17 @@ impl Journal {
         }
     }
 
-    pub fn submitted(&mut self, job: &str, detail: serde_json::Value) {
+    pub fn submitted(&mut self, job: &str, spec: SpecRecord) {
         self.append(
             Line {
                 job: job.into(),
                 event: "submitted".into(),
                 unix_ms: now_ms(),
                 outcome: None,
-                detail: Some(detail),
+                detail: None,
+                spec: Some(spec),
             },
-            false,
+            true,
         );
     }
 
@@ -125,6 +195,7 @@ impl Journal {
                 unix_ms: now_ms(),
                 outcome: None,
                 detail: Some(detail),
+                spec: None,
             },
             false,
         );
@@ -138,6 +209,7 @@ impl Journal {
                 unix_ms: now_ms(),
                 outcome: Some(outcome.clone()),
                 detail: None,
+                spec: None,
             },
             true,
         );
@@ -149,6 +221,21 @@ impl Journal {
 mod tests {
     use super::*;
 
+    fn spec(name: &str) -> SpecRecord {
+        SpecRecord {
+            domain_name: "d.pddl".into(),
+            domain_pddl: "(define (domain d))".into(),
+            problem_name: name.into(),
+            problem_pddl: String::new(),
+            planner: "plahx".into(),
+            config_toml: String::new(),
+            heuristic: "ff".into(),
+            time_limit_s: Some(1.5),
+            node_limit: None,
+            spread: "auto".into(),
+        }
+    }
+
     #[test]
     fn finished_jobs_survive_a_restart_and_damage() {
         let dir = tempfile::tempdir().unwrap();
@@ -159,8 +246,8 @@ mod tests {
         };
         {
             let mut j = Journal::open(dir.path()).unwrap();
-            j.submitted("a", serde_json::json!({"planner": "plahx"}));
-            j.submitted("b", serde_json::json!({}));
+            j.submitted("a", spec("a"));
+            j.submitted("b", spec("b"));
             j.finish("a", outcome.clone());
         }
         // A crash mid-line leaves a fragment.
@@ -182,7 +269,16 @@ mod tests {
         let j = Journal::open(dir.path()).unwrap();
         assert_eq!(j.finished_count(), 2);
         let mut j = Journal::open(dir.path()).unwrap();
-        j.submitted("c", serde_json::json!({}));
+        assert!(j.take_unfinished().is_empty());
+        j.submitted("c", spec("c"));
+        j.submitted("c", spec("c"));
         assert_eq!(j.finished("c"), None);
+        drop(j);
+        let mut j = Journal::open(dir.path()).unwrap();
+        assert_eq!(
+            j.take_unfinished(),
+            vec![("c".to_string(), spec("c"))],
+            "queued once"
+        );
     }
 }

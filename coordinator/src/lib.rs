@@ -8,6 +8,7 @@
 //! - [`registry`]: the workers and how to reach them;
 //! - [`state`]: what the network tasks and the job drivers share;
 //! - [`service`]: the `Cluster` (workers) and `Jobs` (clients) gRPC services;
+//! - [`scheduler`]: the job queue, workers pulling jobs as they free up;
 //! - [`job`]: one job from submission to validated result;
 //! - [`archipelago`]: a job's islands on the workers, behind the core's `Archipelago` trait;
 //! - [`journal`]: the state directory.
@@ -17,6 +18,7 @@ pub mod job;
 pub mod journal;
 pub mod options;
 pub mod registry;
+pub mod scheduler;
 pub mod service;
 pub mod state;
 
@@ -152,6 +154,16 @@ pub async fn serve(
     .max_decoding_message_size(max)
     .max_encoding_message_size(max);
     tokio::spawn(watch_leases(shared.clone()));
+    tokio::spawn(scheduler::schedule(shared.clone()));
+    // Jobs a previous life of this coordinator accepted but did not finish run again.
+    let unfinished = shared
+        .journal()
+        .map(|mut j| j.take_unfinished())
+        .unwrap_or_default();
+    for (id, spec) in unfinished {
+        tracing::info!(job = %id, "resuming a job the previous coordinator did not finish");
+        let _ = shared.submit(&id, spec.into(), false);
+    }
     let server = tonic::transport::Server::builder()
         .tcp_nodelay(true)
         .http2_keepalive_interval(Some(Duration::from_secs(5)))

@@ -66,6 +66,9 @@ pub struct WorkerEntry {
     pub last_seen: Instant,
     /// Set once the `Exchange` stream is attached.
     pub outbox: Option<Outbox>,
+    /// Jobs that hold this worker (the scheduler gives each worker to one job at a time;
+    /// after a loss, a job may borrow a busy worker rather than stall).
+    pub jobs: std::collections::BTreeSet<String>,
 }
 
 /// All workers by id (ids are assigned in join order: w1, w2, …, so sorting by id is
@@ -97,6 +100,7 @@ impl Registry {
                 transport,
                 last_seen: Instant::now(),
                 outbox: None,
+                jobs: Default::default(),
             },
         );
         id
@@ -137,8 +141,26 @@ impl Registry {
             .collect()
     }
 
-    pub fn find_by_name(&self, name: &str) -> Option<&WorkerEntry> {
-        self.workers.values().find(|w| w.name == name)
+    /// Live workers no job holds, by id.
+    pub fn free(&self) -> Vec<WorkerEntry> {
+        self.live()
+            .into_iter()
+            .filter(|w| w.jobs.is_empty())
+            .collect()
+    }
+
+    /// Gives worker `id` to `job`.
+    pub fn claim(&mut self, id: &str, job: &str) {
+        if let Some(w) = self.workers.get_mut(id) {
+            w.jobs.insert(job.to_string());
+        }
+    }
+
+    /// Takes every worker back from `job`.
+    pub fn release(&mut self, job: &str) {
+        for w in self.workers.values_mut() {
+            w.jobs.remove(job);
+        }
     }
 
     /// Live workers silent for longer than `lease`.

@@ -4,13 +4,13 @@
 use crate::job;
 use crate::journal::JobOutcome;
 use crate::registry::{Outbox, Transport};
-use crate::state::{JobInput, JobSlot, Shared};
+use crate::state::{JobInput, Shared};
 use plahx_proto::v1::{
     self, cluster_server::Cluster, jobs_server::Jobs, worker_message::Body as W,
 };
 use plahx_proto::PROTOCOL_VERSION;
 use std::pin::Pin;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::UnboundedReceiverStream;
@@ -236,61 +236,41 @@ impl Jobs for JobsService {
             let _ = tx.send(Ok(result_event(&job, &done)));
             return Ok(Response::new(Box::pin(UnboundedReceiverStream::new(rx))));
         }
-        let (inbox, input) = std::sync::mpsc::channel();
-        let cancel = Arc::new(AtomicBool::new(false));
-        if !self.shared.add_job(
-            &job,
-            JobSlot {
-                inbox,
-                cancel: cancel.clone(),
-            },
-        ) {
-            return Err(Status::already_exists(format!("job {job} is running")));
-        }
-        if let Some(mut j) = self.shared.journal() {
-            j.submitted(&job, serde_json::json!({ "planner": spec.planner, "domain": spec.domain_name, "problem": spec.problem_name }));
-        }
+        // Subscribe before queueing, so no event of the job is missed.
         let mut events = self.shared.events.subscribe();
+        let mut outcome = self.shared.submit(&job, spec, true);
         let shared = self.shared.clone();
-        let runner = {
-            let (shared, job, cancel) = (shared.clone(), job.clone(), cancel.clone());
-            tokio::task::spawn_blocking(move || job::run(shared, job, spec, input, cancel))
-        };
+        let detach = r.detach;
         tokio::spawn(async move {
-            tokio::pin!(runner);
             let mut gone = false;
-            let outcome = loop {
+            let result = loop {
                 tokio::select! {
-                    done = &mut runner => {
-                        break done.unwrap_or_else(|e| {
-                            job::JobError::Internal(format!("job panicked: {e}")).outcome()
-                        })
+                    changed = outcome.changed() => {
+                        let done = outcome.borrow().clone();
+                        match (changed, done) {
+                            (_, Some(done)) => break done,
+                            (Err(_), None) => {
+                                break job::JobError::Internal("the job vanished".into()).outcome()
+                            }
+                            (Ok(()), None) => {}
+                        }
                     }
                     ev = events.recv() => {
                         let mine = matches!(&ev, Ok(ev) if ev.job_id == job || ev.job_id.is_empty());
                         if let (true, Ok(ev)) = (mine, ev) {
-                            if tx.send(Ok(ev)).is_err() {
-                                cancel.store(true, Ordering::SeqCst);
-                            }
+                            let _ = tx.send(Ok(ev));
                         }
                     }
                     _ = tx.closed(), if !gone => {
-                        // The client went away (Ctrl-C, a killed process): stop its job.
+                        // The client went away (Ctrl-C, a killed process).
                         gone = true;
-                        cancel.store(true, Ordering::SeqCst);
+                        if !detach {
+                            shared.cancel_job(&job);
+                        }
                     }
                 }
             };
-            shared.remove_job(&job);
-            shared.finished.fetch_add(1, Ordering::Relaxed);
-            let cancelled = cancel.load(Ordering::SeqCst);
-            if let Some(mut j) = shared.journal() {
-                // A cancelled job did not finish: running it again must run it.
-                if !cancelled && outcome.error_class != "resource" {
-                    j.finish(&job, outcome.clone());
-                }
-            }
-            let _ = tx.send(Ok(result_event(&job, &outcome)));
+            let _ = tx.send(Ok(result_event(&job, &result)));
         });
         Ok(Response::new(Box::pin(UnboundedReceiverStream::new(rx))))
     }
@@ -341,12 +321,12 @@ impl Jobs for JobsService {
             protocol_version: PROTOCOL_VERSION,
             workers,
             jobs_running: self.shared.running_jobs() as u32,
-            jobs_queued: 0,
-            jobs_finished: self.shared.finished.load(Ordering::Relaxed)
-                + self
-                    .shared
-                    .journal()
-                    .map_or(0, |j| j.finished_count() as u32),
+            jobs_queued: self.shared.queued_jobs() as u32,
+            // With a journal: every job it holds as finished (this life and earlier ones).
+            jobs_finished: match self.shared.journal() {
+                Some(j) => j.finished_count() as u32,
+                None => self.shared.finished.load(Ordering::Relaxed),
+            },
         }))
     }
 }

@@ -76,6 +76,7 @@ pub fn submit(
             .submit(v1::SubmitRequest {
                 spec: Some(spec),
                 job_id: String::new(),
+                detach: false,
             })
             .await
             .map_err(|s| match s.code() {

@@ -73,9 +73,10 @@ pub struct PlanArgs {
         help_heading = "Cluster"
     )]
     token_file: Option<PathBuf>,
-    /// With --cluster: spread the islands over the workers (always), run the job whole on
-    /// one worker (never), or decide by the task's size (auto).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "always", "never"], help_heading = "Cluster")]
+    /// With --cluster: spread the islands over the free workers (always), run the job whole
+    /// on one worker (never), or let the coordinator decide from the task's size and its
+    /// queue (auto, what sweeps use).
+    #[arg(long, default_value = "always", value_parser = ["auto", "always", "never"], help_heading = "Cluster")]
     spread: String,
     #[command(flatten)]
     plahx: PlahxFlags,

@@ -470,3 +470,134 @@ fn a_restarted_coordinator_does_not_rerun_finished_jobs() {
         "the second submission was answered from the journal:\n{journal}"
     );
 }
+
+#[test]
+fn queued_jobs_run_whole_on_the_workers_as_they_free_up() {
+    let c = TestCluster::start(2, "grpc", None);
+    let jobs: Vec<(PathBuf, PathBuf)> = (3..7)
+        .map(|n| {
+            (
+                write(c.dir.path(), "gripper.pddl", common::GRIPPER_DOMAIN),
+                write(
+                    c.dir.path(),
+                    &format!("g{n}.pddl"),
+                    &common::gripper_problem(n),
+                ),
+            )
+        })
+        .collect();
+    let running: Vec<Child> = jobs
+        .iter()
+        .map(|(d, p)| {
+            c.command()
+                .args([
+                    "plan",
+                    "-d",
+                    s(d),
+                    "-p",
+                    s(p),
+                    "--planner",
+                    "astar",
+                    "--json",
+                    "--cluster",
+                    &c.url,
+                ])
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for (child, (d, p)) in running.into_iter().zip(&jobs) {
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        let r = json(&out);
+        assert_eq!(r["cluster"]["workers"], 1, "a whole job runs on one worker");
+        check_valid(d, p, &r, c.dir.path());
+        let local = common::run(&[
+            "plan",
+            "-d",
+            s(d),
+            "-p",
+            s(p),
+            "--planner",
+            "astar",
+            "--json",
+        ]);
+        assert_eq!(r["plan"], json(&local)["plan"]);
+    }
+    let status = json(&c.plahx(&["status", &c.url, "--json"]));
+    assert_eq!(status["jobs_finished"], 4);
+    assert_eq!(status["jobs_queued"], 0);
+}
+
+#[test]
+fn a_job_survives_the_coordinators_death() {
+    let mut c = TestCluster::start(1, "grpc", None);
+    let d = write(c.dir.path(), "gripper.pddl", common::GRIPPER_DOMAIN);
+    let p = write(c.dir.path(), "gripper-8.pddl", &common::gripper_problem(8));
+    let config = write(
+        c.dir.path(),
+        "long.toml",
+        "population = 32\nislands = 4\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n",
+    );
+    let args = [
+        "plan",
+        "-d",
+        s(&d),
+        "-p",
+        s(&p),
+        "--config",
+        s(&config),
+        "--json",
+        "--cluster",
+    ];
+    let client = c
+        .command()
+        .args(args)
+        .arg(&c.url)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the job is journaled as submitted, then kill the coordinator under it.
+    let journal = c.dir.path().join("state/jobs.jsonl");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while !std::fs::read_to_string(&journal)
+        .unwrap_or_default()
+        .contains("\"submitted\"")
+    {
+        assert!(Instant::now() < deadline, "the job was never journaled");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let _ = c.coordinator.kill();
+    let _ = c.coordinator.wait();
+    let out = client.wait_with_output().unwrap();
+    assert_ne!(code(&out), 0, "the client loses its coordinator");
+    // A new coordinator on the same state directory runs the job again by itself.
+    std::fs::remove_file(c.dir.path().join("ready")).unwrap();
+    c.coordinator = TestCluster::spawn_coordinator(c.dir.path(), None);
+    c.url = format!("http://{}", c.wait_ready());
+    c.add_worker("w9", "grpc", None);
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !std::fs::read_to_string(&journal)
+        .unwrap()
+        .contains("\"finished\"")
+    {
+        assert!(Instant::now() < deadline, "the resumed job never finished");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // Asking again returns the result without running it a third time.
+    let again = c.command().args(args).arg(&c.url).output().unwrap();
+    assert_eq!(code(&again), 0, "{}", stderr(&again));
+    assert_eq!(
+        outcome(&json(&again)),
+        outcome(&in_process(&config, &d, &p))
+    );
+    let text = std::fs::read_to_string(&journal).unwrap();
+    assert_eq!(
+        text.lines().filter(|l| l.contains("\"finished\"")).count(),
+        1
+    );
+}
