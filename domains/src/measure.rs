@@ -7,7 +7,7 @@
 //!   state representation does; the grounder's smaller figures (reachable fluent facts, true
 //!   static atoms) are kept beside it.
 //! - *|A|*: the ground actions the core's grounder keeps (relaxed-reachable, de-duplicated,
-//!   no-ops dropped).
+//!   no-ops and actions with mutex preconditions dropped).
 
 use crate::Domain;
 use plahx_core::ground::ground;

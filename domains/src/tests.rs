@@ -336,3 +336,51 @@ fn import_survives_case_spacing_line_endings_and_new_colours() {
         }
     }
 }
+
+#[test]
+fn mutex_pruning_keeps_the_optimal_cost_of_generated_tasks() {
+    use plahx_core::ground::{ground_with, GroundOptions};
+    use plahx_core::heuristic::HeuristicKind;
+    use plahx_core::planner::{search_and_validate, Algorithm, Status};
+    use plahx_core::search::SearchOptions;
+    let off = GroundOptions {
+        mutex_pruning: false,
+        ..GroundOptions::default()
+    };
+    for d in Domain::ALL {
+        let opts = GenerateOptions {
+            domain: d,
+            count: 6,
+            seed: 5,
+        };
+        let mut removed = 0;
+        for i in generate(&opts, &|_| {}).unwrap() {
+            let t = task_of(d, &SourceFile::new("p", i.problem.clone())).unwrap();
+            let cost = |options: &GroundOptions| {
+                let g = ground_with(&t, options);
+                let started = std::time::Instant::now();
+                let r = search_and_validate(
+                    &t,
+                    &g,
+                    Algorithm::Astar,
+                    HeuristicKind::Lmcut,
+                    &SearchOptions::default(),
+                    started,
+                );
+                assert_eq!(r.status, Status::Solved, "{}: {:?}", i.id, r.reason);
+                (r.plan.len(), g.actions.len())
+            };
+            let (with, kept) = cost(&GroundOptions::default());
+            let (without, all) = cost(&off);
+            assert_eq!(
+                with, without,
+                "{}: mutex pruning changed the optimal cost",
+                i.id
+            );
+            assert_eq!(with, i.measures.optimal_length, "{}", i.id);
+            assert!(kept <= all, "{}", i.id);
+            removed += all - kept;
+        }
+        eprintln!("{d}: mutex pruning removed {removed} ground actions over 6 tasks");
+    }
+}

@@ -14,9 +14,25 @@
 //! Further reductions, each counted in [`GroundStats`]: a delete of an atom that is also added
 //! is dropped (PDDL applies deletes first); negative preconditions and deletes of atoms that are
 //! never reachable are dropped (always true / no-ops); actions that change nothing are dropped;
-//! facts and actions irrelevant to the goal are dropped (backward relevance, see
-//! [`prune_irrelevant`]); and of actions with identical preconditions and effects only the first
-//! is kept.
+//! actions whose preconditions are mutex are dropped, with the facts and actions that only they
+//! made reachable (mutex groups from lifted invariant synthesis, see [`invariants`] and
+//! [`mutex`]; [`GroundOptions::mutex_pruning`] switches this off); facts and actions irrelevant
+//! to the goal are dropped (backward relevance, see [`prune_irrelevant`]); and of actions with
+//! identical preconditions and effects only the first is kept.
+//!
+//! Nothing here depends on hash iteration order or on the clock (only `stats.seconds` does):
+//! hash maps are used for lookups only, and every output list follows the order in which atoms
+//! and actions were reached.
+
+pub mod completion;
+mod h2;
+pub mod invariants;
+pub mod mutex;
+#[cfg(test)]
+mod tests;
+
+pub use invariants::Invariant;
+pub use mutex::{GroupKind, MutexGroup, MutexGroups};
 
 use crate::pddl::{Arg, LiftedAtom, LiftedTask, ObjectId, Schema};
 use rustc_hash::{FxHashMap, FxHashSet};
@@ -56,7 +72,80 @@ pub struct GroundStats {
     pub irrelevant_actions_removed: usize,
     pub duplicate_actions_removed: usize,
     pub noop_actions_removed: usize,
+    /// Lifted invariants found (see [`invariants`]); 0 with mutex pruning off.
+    #[serde(default)]
+    pub invariants: usize,
+    /// Mutex groups of the final task.
+    #[serde(default)]
+    pub mutex_groups: usize,
+    /// Actions removed because two of their preconditions are mutex.
+    #[serde(default)]
+    pub mutex_actions_removed: usize,
+    /// Facts and actions no longer relaxed-reachable once those actions are gone.
+    #[serde(default)]
+    pub mutex_unreachable_facts: usize,
+    #[serde(default)]
+    pub mutex_unreachable_actions: usize,
+    /// Actions whose preconditions h² proves mutex, and facts it proves unreachable (see
+    /// [`GroundOptions::h2`]).
+    #[serde(default)]
+    pub h2_actions_removed: usize,
+    #[serde(default)]
+    pub h2_unreachable_facts: usize,
+    /// Whether the h² pass ran.
+    #[serde(default)]
+    pub h2: bool,
+    /// Of `seconds`: invariant synthesis and mutex pruning, and the h² pass.
+    #[serde(default)]
+    pub mutex_seconds: f64,
+    #[serde(default)]
+    pub h2_seconds: f64,
     pub seconds: f64,
+}
+
+/// When the h² pass runs (see [`h2`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum H2Mode {
+    /// On tasks of at most [`H2_MAX_FACTS`] facts and [`H2_MAX_WORK`] actions × facts after the
+    /// invariants: its memory is quadratic in the facts and a sweep costs about |A|·|F|, so
+    /// the task's size, never the clock, decides.
+    #[default]
+    Auto,
+    Always,
+    Never,
+}
+
+/// [`H2Mode::Auto`]'s limit on facts (a 3 MiB pair matrix).
+pub const H2_MAX_FACTS: usize = 5_000;
+/// [`H2Mode::Auto`]'s limit on actions × facts. On the IPC sets the largest task under it
+/// (depot p22, 22852 × 1602) spends 0.14 s in h², which removes 25 % of its actions; above it,
+/// logistics98 tasks spend up to 0.34 s and h² removes nothing there.
+pub const H2_MAX_WORK: u64 = 40_000_000;
+
+/// How to ground.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GroundOptions {
+    /// Synthesise invariants and remove actions with mutex preconditions (default on). Off,
+    /// grounding is as before this reduction existed and `mutex_groups` stays empty: for
+    /// measuring what the pruning buys.
+    pub mutex_pruning: bool,
+    /// Candidates the invariant synthesis checks at most (a count, not a time limit, so the
+    /// result never depends on machine load).
+    pub invariant_candidates: usize,
+    /// After the invariants, run h² (pairwise reachability) and remove the actions and facts
+    /// it rules out; only with `mutex_pruning`.
+    pub h2: H2Mode,
+}
+
+impl Default for GroundOptions {
+    fn default() -> Self {
+        GroundOptions {
+            mutex_pruning: true,
+            invariant_candidates: invariants::DEFAULT_CANDIDATE_LIMIT,
+            h2: H2Mode::Auto,
+        }
+    }
 }
 
 /// A grounded task: plain data that owns everything, so it can be sent to other processes.
@@ -76,6 +165,12 @@ pub struct GroundTask {
     /// Why no plan can exist, when grounding already proves it.
     pub unsolvable: Option<String>,
     pub stats: GroundStats,
+    /// The lifted invariants the mutex groups instantiate.
+    #[serde(default)]
+    pub invariants: Vec<Invariant>,
+    /// Sets of facts of which at most (or exactly) one holds in every reachable state.
+    #[serde(default)]
+    pub mutex_groups: MutexGroups,
 }
 
 impl GroundTask {
@@ -159,7 +254,7 @@ struct Grounder<'t> {
 
 const UNBOUND: u32 = u32::MAX;
 
-/// Grounds a lifted task.
+/// Grounds a lifted task with the default [`GroundOptions`].
 ///
 /// ```
 /// use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
@@ -175,6 +270,27 @@ const UNBOUND: u32 = u32::MAX;
 /// assert_eq!(task.stats.facts, 2);   // (clear a), (held a)
 /// ```
 pub fn ground(task: &LiftedTask) -> GroundTask {
+    ground_with(task, &GroundOptions::default())
+}
+
+/// Grounds a lifted task.
+///
+/// ```
+/// use plahx_core::{pddl::{parse_task, SourceFile}, ground::{ground_with, GroundOptions}};
+/// let d = SourceFile::new("d.pddl", "(define (domain walk) (:predicates (at ?x) (seen ?x)) \
+///     (:action go :parameters (?x ?y) :precondition (at ?x) :effect (and (at ?y) (not (at ?x)))) \
+///     (:action look :parameters (?x ?y) :precondition (and (at ?x) (at ?y)) :effect (seen ?x)))");
+/// let p = SourceFile::new("p.pddl", "(define (problem p) (:domain walk) (:objects a b) \
+///     (:init (at a)) (:goal (seen a)))");
+/// let task = parse_task(&d, &p).unwrap().0;
+/// // The walker is at one place at a time (invariant `(at *)`): `(look a b)` never applies.
+/// let pruned = ground_with(&task, &GroundOptions::default());
+/// assert_eq!(pruned.action_by_name("(look a b)"), None);
+/// assert_eq!(pruned.stats.mutex_actions_removed, 2); // (look a b), (look b a)
+/// let off = GroundOptions { mutex_pruning: false, ..GroundOptions::default() };
+/// assert!(ground_with(&task, &off).action_by_name("(look a b)").is_some());
+/// ```
+pub fn ground_with(task: &LiftedTask, options: &GroundOptions) -> GroundTask {
     let start = Instant::now();
     let dom = &task.domain;
     let n_preds = dom.predicates.len();
@@ -265,7 +381,7 @@ pub fn ground(task: &LiftedTask) -> GroundTask {
             g.record(si, &mut complete);
         }
     }
-    g.finish(start)
+    g.finish(options, start)
 }
 
 impl<'t> Grounder<'t> {
@@ -445,7 +561,7 @@ impl<'t> Grounder<'t> {
         k.into_boxed_slice()
     }
 
-    fn finish(self, start: Instant) -> GroundTask {
+    fn finish(self, options: &GroundOptions, start: Instant) -> GroundTask {
         let task = self.task;
         let dom = &task.domain;
         // Fluent facts, numbered in the order they were reached.
@@ -594,11 +710,61 @@ impl<'t> Grounder<'t> {
             goal_neg,
             unsolvable,
             stats,
+            invariants: Vec::new(),
+            mutex_groups: MutexGroups::default(),
         };
+        if options.mutex_pruning && ground.unsolvable.is_none() {
+            let mutex_start = Instant::now();
+            let found = invariants::synthesize(dom, options.invariant_candidates);
+            if found.limit_reached {
+                tracing::debug!(
+                    candidates = found.candidates,
+                    "invariant synthesis stopped at its candidate limit"
+                );
+            }
+            let fact_atoms: Vec<&[u32]> = self
+                .atoms
+                .iter()
+                .filter(|k| !self.is_static[k[0] as usize])
+                .map(|k| &k[..])
+                .collect();
+            ground.mutex_groups = mutex::instantiate(&found.invariants, &fact_atoms, &ground.init);
+            ground.invariants = found.invariants;
+            let pruned = mutex::prune_mutex_actions(&mut ground);
+            ground.stats.invariants = ground.invariants.len();
+            ground.stats.mutex_actions_removed = pruned.mutex_actions;
+            ground.stats.mutex_unreachable_actions = pruned.unreachable_actions;
+            ground.stats.mutex_unreachable_facts = pruned.unreachable_facts;
+            ground.stats.mutex_seconds = mutex_start.elapsed().as_secs_f64();
+            let (facts, actions) = (ground.facts.len(), ground.actions.len());
+            let run_h2 = match options.h2 {
+                H2Mode::Always => true,
+                H2Mode::Never => false,
+                H2Mode::Auto => {
+                    facts <= H2_MAX_FACTS && (facts as u64) * (actions as u64) <= H2_MAX_WORK
+                }
+            };
+            if ground.unsolvable.is_none() && run_h2 {
+                let h2_start = Instant::now();
+                let pruned = h2::prune_h2(&mut ground);
+                ground.stats.h2_seconds = h2_start.elapsed().as_secs_f64();
+                ground.stats.h2 = true;
+                ground.stats.h2_actions_removed = pruned.actions;
+                ground.stats.h2_unreachable_facts = pruned.facts;
+            }
+        }
         if ground.unsolvable.is_none() {
             prune_irrelevant(&mut ground);
         }
         remove_duplicates(&mut ground);
+        let GroundTask {
+            init,
+            actions,
+            mutex_groups,
+            ..
+        } = &mut ground;
+        mutex_groups.classify(init, actions);
+        ground.stats.mutex_groups = ground.mutex_groups.len();
         ground.stats.facts = ground.facts.len();
         ground.stats.actions = ground.actions.len();
         ground.stats.seconds = start.elapsed().as_secs_f64();
@@ -638,37 +804,42 @@ fn prune_irrelevant(task: &mut GroundTask) {
             break;
         }
     }
-    let mut new_index = vec![u32::MAX; n];
-    let mut facts = Vec::new();
-    for f in 0..n {
-        if relevant[f] {
-            new_index[f] = facts.len() as u32;
-            facts.push(std::mem::take(&mut task.facts[f]));
-        }
-    }
-    let remap = |v: &[u32]| -> Vec<u32> {
-        v.iter()
-            .filter_map(|&f| Some(new_index[f as usize]).filter(|&x| x != u32::MAX))
-            .collect()
-    };
     task.stats.irrelevant_actions_removed = kept.iter().filter(|k| !**k).count();
-    task.stats.irrelevant_facts_removed = n - facts.len();
-    let actions = std::mem::take(&mut task.actions);
-    task.actions = actions
-        .into_iter()
-        .zip(&kept)
-        .filter(|(_, &k)| k)
-        .map(|(mut a, _)| {
-            a.pre = remap(&a.pre);
-            a.pre_neg = remap(&a.pre_neg);
-            a.add = remap(&a.add);
-            a.del = remap(&a.del);
-            a
-        })
-        .collect();
-    task.init = remap(&task.init);
-    task.goal = remap(&task.goal);
-    task.goal_neg = remap(&task.goal_neg);
+    task.stats.irrelevant_facts_removed = relevant.iter().filter(|r| !**r).count();
+    let mut keep = kept.iter();
+    task.actions
+        .retain(|_| *keep.next().expect("one flag per action"));
+    retain_facts(task, &relevant);
+}
+
+/// Keeps the facts marked in `keep`, renumbered in their order, and drops the others from
+/// every list: the initial state, the goals, the mutex groups and the actions' lists. The
+/// caller has already removed the actions that need a dropped fact as a precondition.
+fn retain_facts(task: &mut GroundTask, keep: &[bool]) {
+    let mut new_index = vec![u32::MAX; keep.len()];
+    let mut facts = Vec::new();
+    for (f, _) in keep.iter().enumerate().filter(|(_, k)| **k) {
+        new_index[f] = facts.len() as u32;
+        facts.push(std::mem::take(&mut task.facts[f]));
+    }
+    let remap = |v: &mut Vec<u32>| {
+        *v = v
+            .iter()
+            .map(|&f| new_index[f as usize])
+            .filter(|&x| x != u32::MAX)
+            .collect();
+    };
+    for a in &mut task.actions {
+        debug_assert!(a.pre.iter().all(|&f| keep[f as usize]));
+        remap(&mut a.pre);
+        remap(&mut a.pre_neg);
+        remap(&mut a.add);
+        remap(&mut a.del);
+    }
+    remap(&mut task.init);
+    remap(&mut task.goal);
+    remap(&mut task.goal_neg);
+    task.mutex_groups.remap(&new_index);
     task.facts = facts;
 }
 

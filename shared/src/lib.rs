@@ -4,7 +4,8 @@
 //! - [`abstraction`]: the minimal abstraction Z = ⟨objects, init, goal⟩ and its embedding;
 //! - [`pddl`]: parse and check PDDL into a lifted model with source-located errors;
 //! - [`ground`]: instantiate the lifted model into a [`ground::GroundTask`] (facts and actions
-//!   by index), keeping only what is relaxed-reachable;
+//!   by index), keeping only what is relaxed-reachable, relevant and not ruled out by mutex
+//!   groups (lifted invariant synthesis);
 //! - [`search`]: packed states, the state registry, successor generation, A* and GBFS;
 //! - [`heuristic`]: hFF, hadd, hmax, LM-cut and goal count over the delete relaxation;
 //! - [`validate`]: plan checking against the *lifted* model, independent of grounding;
