@@ -3,7 +3,7 @@
 use super::{interrupt_flag, load_task, load_task_sources, Exit, EXIT_CODES_HELP};
 use crate::examples;
 use clap::Args;
-use plahx_core::ground::ground;
+use plahx_core::ground::{ground_with, GroundOptions};
 use plahx_core::heuristic::HeuristicKind;
 use plahx_core::pddl::SourceFile;
 use plahx_core::plahx::{BoundSharing, ConflictMode, PlahxConfig, RunLimits, SubspaceLimit};
@@ -59,6 +59,10 @@ pub struct PlanArgs {
     /// Print one JSON object with the plan and statistics on standard output.
     #[arg(long)]
     json: bool,
+    /// Keep ground actions whose preconditions are mutex (see `plahx ground`), to measure
+    /// what the pruning buys.
+    #[arg(long)]
+    no_mutex_pruning: bool,
     #[command(flatten)]
     plahx: PlahxFlags,
 }
@@ -223,7 +227,13 @@ pub fn run(a: PlanArgs) -> Exit {
         None
     };
     let cancel = interrupt_flag();
-    let task = ground(&lifted);
+    let task = ground_with(
+        &lifted,
+        &GroundOptions {
+            mutex_pruning: !a.no_mutex_pruning,
+            ..GroundOptions::default()
+        },
+    );
     tracing::info!(
         actions = task.stats.actions,
         facts = task.stats.facts,

@@ -6,4 +6,5 @@ mod common;
 mod corpus;
 mod crosscheck;
 mod domains;
+mod mutex;
 mod plahx;

@@ -3,6 +3,7 @@
 mod baselines;
 mod compare;
 mod generate;
+mod ground;
 mod import;
 mod planners;
 mod svg;
@@ -29,6 +30,9 @@ enum BenchCommand {
     /// PLAHX beside our A*, our GBFS and Fast Downward's lama-first and astar(ff()) on IPC
     /// instances and the paper's four domains (needs ../shared/tools).
     Planners(planners::PlannersArgs),
+    /// Ground actions with and without mutex pruning, its CPU-time ratio, and Fast Downward's
+    /// translator operator counts beside them (needs ../shared).
+    Ground(ground::GroundBenchArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
 }
@@ -39,6 +43,7 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::ImportSaycanpay(a) => import::run(a),
         BenchCommand::Compare(a) => compare::run(a),
         BenchCommand::Sweep(a) => sweep::run(a),
+        BenchCommand::Ground(a) => ground::run(a),
         BenchCommand::Planners(a) => planners::run(a),
     }
 }
