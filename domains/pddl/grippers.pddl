@@ -19,6 +19,14 @@
 ;   (connects ?d ?r1 ?r2)   door ?d joins room ?r1 to room ?r2 (static, both directions)
 ;   (key-colour ?k ?c)      key ?k has colour ?c (static)
 ;   (door-colour ?d ?c)     door ?d has colour ?c (static)
+;   (wanted ?o)             item ?o fits a goal that accepts any of several items (static)
+;   (picked-wanted)         the agent has picked up a wanted item and said so
+;
+; Goals. "pick up the purple box" names one item: the goal is (holding purple-box). "pick up a
+; box" with several boxes accepts any of them (BabyAI writes "a" exactly then, and its verifier
+; accepts every matching object): Z marks each with (wanted ?o) and the goal is
+; (picked-wanted), which the goal action done-picking-up adds once the agent holds one. STRIPS
+; has no disjunctive goal; this compilation keeps the domain STRIPS and the goal a conjunction.
 ;
 ; Oracle steps map 1:1:
 ;   "pick up X Y"      (pick-up X-Y <its room>), or (pick-up-blocker X-Y <door> <room>) when
@@ -26,7 +34,8 @@
 ;   "toggle X door"    (toggle <door> <key held> X <reachable side> <other side>)
 ;   "drop Y in void"   (drop <item held> <the room the agent is in>): the item lies there,
 ;                      free, and can be picked up again (episodes do so)
-;   "done picking up"  ends the episode; it is not an action
+;   "done picking up"  ends the episode: (done-picking-up <item held>) when the goal accepts
+;                      any wanted item, no action when it names one
 (define (domain grippers)
   (:requirements :strips :typing)
   (:types room door colour item - object
@@ -41,7 +50,9 @@
     (locked ?d - door)
     (connects ?d - door ?r1 - room ?r2 - room)
     (key-colour ?k - key ?c - colour)
-    (door-colour ?d - door ?c - colour))
+    (door-colour ?d - door ?c - colour)
+    (wanted ?o - item)
+    (picked-wanted))
 
   (:action pick-up
     :parameters (?o - item ?r - room)
@@ -62,4 +73,9 @@
     :parameters (?d - door ?k - key ?c - colour ?from - room ?to - room)
     :precondition (and (holding ?k) (key-colour ?k ?c) (door-colour ?d ?c) (locked ?d)
                        (unblocked ?d) (connects ?d ?from ?to) (reachable ?from))
-    :effect (and (reachable ?to) (not (locked ?d)))))
+    :effect (and (reachable ?to) (not (locked ?d))))
+
+  (:action done-picking-up
+    :parameters (?o - item)
+    :precondition (and (holding ?o) (wanted ?o))
+    :effect (picked-wanted)))

@@ -18,7 +18,14 @@
 //!   door's colour is the colour of the key that opens it. [`infer_door_colours`] finds it as
 //!   the one assignment of distinct keys to locked doors under which the agent can unlock the
 //!   most doors (in three-room episodes the key in the agent's room opens the door to the room
-//!   holding the second key, which opens the door to the goal).
+//!   holding the second key, which opens the door to the goal);
+//! - "pick up the purple box" names one item, and "the" with several matching items is refused
+//!   as ambiguous; "pick up a box" accepts any matching item ([`Goal::AnyOf`] when there are
+//!   several), as BabyAI means it: BabyAI writes "a" exactly when several objects match, and
+//!   its verifier accepts any of them. STRIPS has no disjunctive goal, so Z marks the accepted
+//!   items `(wanted ?o)` and asks for `(picked-wanted)`, which the goal action
+//!   `done-picking-up` adds while the agent holds one; the oracle's closing "done picking up"
+//!   step is that action.
 
 use crate::text::{capitalize, natural_cmp, pddl_name, sort_literals, split, Phrase};
 use crate::{MappedStep, Scene as SceneTrait, TaskText};
@@ -82,6 +89,16 @@ pub struct Door {
     pub colour: Option<String>,
 }
 
+/// What the goal asks the agent to pick up.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Goal {
+    /// This item ("pick up the purple box", or "a box" when only one box exists).
+    Item(usize),
+    /// Any of these items, at least two, in the order of [`Scene::items`] ("pick up a box"
+    /// with several boxes).
+    AnyOf(Vec<usize>),
+}
+
 /// A Grippers task. Every door is locked (the only kind of door the episodes describe).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Scene {
@@ -93,8 +110,8 @@ pub struct Scene {
     pub items: Vec<Item>,
     /// The locked doors.
     pub doors: Vec<Door>,
-    /// The item to pick up.
-    pub goal: usize,
+    /// What to pick up.
+    pub goal: Goal,
 }
 
 /// The PDDL object of room `n`.
@@ -128,19 +145,28 @@ impl Scene {
         names
     }
 
-    /// Whether the goal's description needs the colour to single the item out.
-    fn goal_needs_colour(&self) -> bool {
-        let g = &self.items[self.goal];
-        self.items.iter().filter(|i| i.kind == g.kind).count() > 1
+    /// Whether the description of item `i` needs its colour to single it out.
+    fn needs_colour(&self, i: usize) -> bool {
+        let g = &self.items[i];
+        self.items.iter().filter(|j| j.kind == g.kind).count() > 1
     }
 
-    fn goal_is_unique(&self) -> bool {
-        let g = &self.items[self.goal];
+    /// Whether no other item has item `i`'s colour and kind.
+    fn is_unique(&self, i: usize) -> bool {
+        let g = &self.items[i];
         self.items
             .iter()
-            .filter(|i| i.kind == g.kind && i.colour == g.colour)
+            .filter(|j| j.kind == g.kind && j.colour == g.colour)
             .count()
             == 1
+    }
+
+    /// The items the goal accepts.
+    pub fn wanted(&self) -> Vec<usize> {
+        match &self.goal {
+            Goal::Item(i) => vec![*i],
+            Goal::AnyOf(v) => v.clone(),
+        }
     }
 }
 
@@ -357,6 +383,11 @@ impl SceneTrait for Scene {
                 init.push(Literal::atom("door-colour", &[&n, &pddl_name(c)]));
             }
         }
+        if let Goal::AnyOf(v) = &self.goal {
+            for &i in v {
+                init.push(Literal::atom("wanted", &[&names[i]]));
+            }
+        }
         sort_literals(
             &mut init,
             &[
@@ -370,20 +401,38 @@ impl SceneTrait for Scene {
                 "connects",
                 "key-colour",
                 "door-colour",
+                "wanted",
             ],
         );
         z.init = init;
-        z.goal = vec![Literal::atom("holding", &[&names[self.goal]])];
+        z.goal = match &self.goal {
+            Goal::Item(i) => vec![Literal::atom("holding", &[&names[*i]])],
+            Goal::AnyOf(_) => vec![Literal::atom("picked-wanted", &[])],
+        };
         z
     }
 
     fn render(&self, rng: &mut ChaCha8Rng) -> TaskText {
         let upper = rng.gen_bool(0.3);
-        let g = &self.items[self.goal];
-        let goal = if self.goal_needs_colour() || rng.gen_bool(0.4) {
-            format!("pick up the {} {}.", g.colour, g.kind.name())
-        } else {
-            format!("pick up the {}.", g.kind.name())
+        let goal = match &self.goal {
+            Goal::Item(i) => {
+                let g = &self.items[*i];
+                if self.needs_colour(*i) || rng.gen_bool(0.4) {
+                    format!("pick up the {} {}.", g.colour, g.kind.name())
+                } else {
+                    format!("pick up the {}.", g.kind.name())
+                }
+            }
+            Goal::AnyOf(v) => {
+                // The colour goes in when the accepted items are not all items of their kind.
+                let g = &self.items[v[0]];
+                let of_kind = self.items.iter().filter(|i| i.kind == g.kind).count();
+                if v.len() < of_kind {
+                    format!("pick up a {} {}.", g.colour, g.kind.name())
+                } else {
+                    format!("pick up a {}.", g.kind.name())
+                }
+            }
         };
         let goal = if upper { capitalize(&goal) } else { goal };
         let mut sentences = Vec::new();
@@ -424,6 +473,10 @@ impl SceneTrait for Scene {
             goal,
             init: sentences.join(" "),
         }
+    }
+
+    fn done_is_an_action(&self) -> bool {
+        matches!(self.goal, Goal::AnyOf(_))
     }
 
     fn translate(&self, src: &SourceFile, steps: &[Span]) -> Result<Vec<MappedStep>, Diagnostic> {
@@ -560,6 +613,27 @@ impl SceneTrait for Scene {
                 place[i] = Where::At(agent);
                 held = None;
                 format!("(drop {} {})", names[i], room_name(agent))
+            } else if s.matches("done picking up").is_some() {
+                let Goal::AnyOf(wanted) = &self.goal else {
+                    return Err(src.error(
+                        s.span,
+                        "`done picking up` is an action only when the goal accepts any of several items",
+                    ));
+                };
+                let Some(i) = held else {
+                    return Err(src.error(s.span, "the agent is done while holding nothing"));
+                };
+                if !wanted.contains(&i) {
+                    return Err(src.error(
+                        s.span,
+                        format!(
+                            "the agent is done holding the {} {}, which the goal does not ask for",
+                            self.items[i].colour,
+                            self.items[i].kind.name()
+                        ),
+                    ));
+                }
+                format!("(done-picking-up {})", names[i])
             } else {
                 return Err(src.error(s.span, format!("unrecognised step `{}`", s.text())));
             };
@@ -757,10 +831,15 @@ pub fn parse(src: &SourceFile, goal: Span, init: Span) -> Result<Scene, Diagnost
     let [g] = gp.as_slice() else {
         return Err(src.error(goal, "expected a goal such as `pick up the purple box.`"));
     };
-    let Some(c) = ["pick up the *", "pick up a *", "pick up an *", "pick up *"]
-        .iter()
-        .find_map(|p| g.matches(p))
-    else {
+    // "a"/"an" accepts any matching item; "the" (or no article) names one.
+    let Some((c, any)) = [
+        ("pick up the *", false),
+        ("pick up a *", true),
+        ("pick up an *", true),
+        ("pick up *", false),
+    ]
+    .iter()
+    .find_map(|(p, any)| g.matches(p).map(|c| (c, *any))) else {
         return Err(src.error(g.span, "expected a goal such as `pick up the purple box.`"));
     };
     let (colour, kind) = colour_kind(src, &c[0])?;
@@ -768,13 +847,14 @@ pub fn parse(src: &SourceFile, goal: Span, init: Span) -> Result<Scene, Diagnost
         .filter(|&i| items[i].kind == kind && colour.as_ref().is_none_or(|c| *c == items[i].colour))
         .collect();
     let goal = match matching.as_slice() {
-        [i] => *i,
+        [i] => Goal::Item(*i),
         [] => return Err(src.error(c[0].span, format!("the observation has no {}", c[0].text()))),
+        _ if any => Goal::AnyOf(matching),
         _ => {
             return Err(src.error(
                 c[0].span,
                 format!(
-                    "several items match `{}`: the goal must single one out",
+                    "several items match `{0}`: `the {0}` names one; say `a {0}` to accept any of them, or add what tells them apart",
                     c[0].text()
                 ),
             ))
@@ -945,9 +1025,9 @@ pub fn sample(rng: &mut ChaCha8Rng, cfg: &SampleConfig) -> Option<Scene> {
         agent,
         items,
         doors,
-        goal,
+        goal: Goal::Item(goal),
     };
-    if !scene.goal_is_unique() {
+    if !scene.is_unique(goal) {
         return None;
     }
     // "The green ball is blocking the door" must single out one item too.

@@ -43,7 +43,8 @@ pub struct ImportedEpisode {
     /// The plan file text, with each oracle step as a comment above its action.
     #[serde(skip)]
     pub plan_text: Option<String>,
-    /// Number of oracle steps, without the terminating "done" step; `None` without steps.
+    /// Number of oracle steps, without the terminating "done" step unless the domain maps it
+    /// to an action (see [`crate::Scene::done_is_an_action`]); `None` without steps.
     pub oracle_length: Option<usize>,
     /// Number of actions of the translated plan.
     pub plan_length: Option<usize>,
@@ -183,8 +184,13 @@ pub fn import_episode(src: &SourceFile, domain: Domain, e: &Episode) -> Imported
             return out;
         }
     };
+    let closing = e.done.filter(|_| scene.done_is_an_action());
+    if closing.is_some() && !e.steps.is_empty() {
+        out.oracle_length = Some(e.steps.len() + 1);
+    }
     if !e.steps.is_empty() {
-        let spans: Vec<Span> = e.steps.iter().map(|s| s.text).collect();
+        let mut spans: Vec<Span> = e.steps.iter().map(|s| s.text).collect();
+        spans.extend(closing);
         let mapped = match scene.translate(src, &spans) {
             Ok(m) => m,
             Err(d) => {
@@ -192,7 +198,7 @@ pub fn import_episode(src: &SourceFile, domain: Domain, e: &Episode) -> Imported
                 return out;
             }
         };
-        let text = plan_text(src, e, &mapped);
+        let text = plan_text(src, e, closing, &mapped);
         let actions = mapped.iter().filter(|m| m.action.is_some()).count();
         out.noop_steps = mapped.len() - actions;
         out.plan_length = Some(actions);
@@ -250,19 +256,30 @@ pub fn import_episode(src: &SourceFile, domain: Domain, e: &Episode) -> Imported
     out
 }
 
-/// The plan file: each oracle step as a comment, then its action (or why it has none).
-fn plan_text(src: &SourceFile, e: &Episode, mapped: &[MappedStep]) -> String {
+/// The plan file: each oracle step (and the closing `done` step when it is an action) as a
+/// comment, then its action (or why it has none).
+fn plan_text(
+    src: &SourceFile,
+    e: &Episode,
+    closing: Option<Span>,
+    mapped: &[MappedStep],
+) -> String {
+    let mut steps: Vec<(u32, Span)> = e.steps.iter().map(|s| (s.number, s.text)).collect();
+    if let Some(done) = closing {
+        let number = e.steps.last().map_or(1, |s| s.number + 1);
+        steps.push((number, done));
+    }
     let mut s = format!(
         "; oracle plan of episode {} ({} steps), in the actions of our domain\n",
         e.id,
-        e.steps.len()
+        steps.len()
     );
     let mut n = 0;
-    for (step, m) in e.steps.iter().zip(mapped) {
+    for ((number, text), m) in steps.iter().zip(mapped) {
         s.push_str(&format!(
             "; step {}: {}\n",
-            step.number,
-            slice(src, step.text).replace(';', ",")
+            number,
+            slice(src, *text).replace(';', ",")
         ));
         match &m.action {
             Some(a) => {

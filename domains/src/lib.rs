@@ -236,6 +236,12 @@ pub trait Scene: Send + Sync + std::fmt::Debug {
     /// order, alternative wordings) the way the peer data varies.
     fn render(&self, rng: &mut ChaCha8Rng) -> TaskText;
 
+    /// Whether the episode's closing "done …" step stands for an action; the importer then
+    /// passes it to [`Scene::translate`] as the last step. No by default.
+    fn done_is_an_action(&self) -> bool {
+        false
+    }
+
     /// Translates oracle steps (each a span of `src`, the text after `[Step i]`) into this
     /// domain's actions, tracking the state from the scene's initial state. An error points at
     /// the step it cannot translate.

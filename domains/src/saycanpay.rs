@@ -12,7 +12,9 @@
 //!
 //! Episodes are separated by blank lines (or start at a `[Seed]` or `[Goal]` line that follows
 //! another episode's content). Tags are matched case-insensitively with any spacing. The step
-//! whose text starts with "done" ends the episode and is not an action. Nothing is skipped:
+//! whose text starts with "done" ends the episode ([`Episode::done`]); it is an action only
+//! where the domain says so (Grippers with a goal that accepts any of several items). Nothing
+//! is skipped:
 //! whatever the reader cannot place (a line without a tag, a second `[Goal]`, a step numbered
 //! out of order, a step after "done") becomes a problem of its episode, with file, line and
 //! column, and the importer reports the episode as failed.

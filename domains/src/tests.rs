@@ -384,3 +384,91 @@ fn mutex_pruning_keeps_the_optimal_cost_of_generated_tasks() {
         eprintln!("{d}: mutex pruning removed {removed} ground actions over 6 tasks");
     }
 }
+
+const ANY_ITEM: &str = include_str!("../testdata/any-item/grippers.txt");
+
+#[test]
+fn a_goal_accepting_any_of_several_items_imports_and_validates() {
+    let eps = import_file(&SourceFile::new("any.txt", ANY_ITEM), Domain::Grippers);
+    let s = ImportSummary::of(&eps);
+    assert_eq!(
+        (s.episodes, s.valid, s.optimal_within_oracle, s.errors),
+        (4, 4, 4, 0),
+        "{s}: {:?}",
+        eps.iter().map(|e| &e.error).collect::<Vec<_>>()
+    );
+    let by_seed = |seed: &str| {
+        eps.iter()
+            .find(|e| e.seed.as_deref() == Some(seed))
+            .unwrap()
+    };
+    // The closing "done picking up" is the goal action, counted as an oracle step.
+    let two = by_seed("2");
+    assert_eq!((two.oracle_length, two.plan_length), (Some(5), Some(5)));
+    assert!(two
+        .plan_text
+        .as_deref()
+        .unwrap()
+        .contains("; step 5: done picking up\n(done-picking-up green-ball"));
+    let z = two.abstraction.as_ref().unwrap().to_string();
+    assert!(
+        z.contains("(wanted green-ball)") && z.contains("(wanted green-ball-2)"),
+        "{z}"
+    );
+    assert!(
+        !z.contains("(wanted red-ball)") && z.contains("(picked-wanted)"),
+        "{z}"
+    );
+    // The oracle fetches the box behind the door; the red box beside the agent is enough.
+    let three = by_seed("3");
+    assert_eq!(
+        (three.optimal_length, three.oracle_length),
+        (Some(2), Some(5))
+    );
+    // A goal naming one item keeps its atom goal and its 1:0 closing step.
+    let one = import_file(&SourceFile::new("b.txt", BABYAI), Domain::Grippers);
+    assert!(one.iter().all(|e| !e
+        .abstraction
+        .as_ref()
+        .unwrap()
+        .to_string()
+        .contains("picked-wanted")));
+}
+
+#[test]
+fn any_item_goals_read_back_and_refuse_what_they_do_not_accept() {
+    use rand::SeedableRng;
+    let text = "[Goal] pick up a box.\n[Initial State] Room 1 has agent, red box, red box, blue ball. Room 2 has grey box. The door connecting Room 1 and Room 2 is locked.";
+    let scene = parse(Domain::Grippers, text).unwrap();
+    let z = scene.abstraction().to_string();
+    assert_eq!(z.matches("(wanted ").count(), 3, "{z}");
+    // Rendered again (any wording) and parsed back: the same Z.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    for _ in 0..5 {
+        let t = scene.render(&mut rng);
+        let again = parse(Domain::Grippers, &t.file_text()).unwrap();
+        assert_eq!(again.abstraction().to_string(), z, "{}", t.file_text());
+    }
+    // "a red box": the two red boxes only, and the colour survives rendering.
+    let red = parse(Domain::Grippers, &text.replace("a box", "a red box")).unwrap();
+    let zr = red.abstraction().to_string();
+    assert_eq!(zr.matches("(wanted ").count(), 2, "{zr}");
+    assert!(red.render(&mut rng).goal.contains("a red box"));
+    // One match: the plain atom goal, whatever the article.
+    let ball = parse(Domain::Grippers, &text.replace("a box", "a ball")).unwrap();
+    assert!(ball
+        .abstraction()
+        .to_string()
+        .contains("(holding blue-ball)"));
+    // "the box" with several boxes is still ambiguous, and the message says how to fix it.
+    let e = parse(Domain::Grippers, &text.replace("a box", "the box")).unwrap_err();
+    assert!(e.message.contains("say `a box`"), "{e}");
+    // Done while holding an item the goal does not accept.
+    let bad = "[Seed] 9\n[Goal] pick up a box.\n[Initial State] Room 1 has agent, grey key, red box. Room 2 has blue box. The door connecting Room 1 and Room 2 is locked.\n[Step 1] pick up grey key\n[Step 2] done picking up\n";
+    let eps = import_file(&SourceFile::new("bad.txt", bad), Domain::Grippers);
+    let err = eps[0].error.as_deref().unwrap();
+    assert!(
+        err.contains("which the goal does not ask for") && err.contains("bad.txt:5"),
+        "{err}"
+    );
+}

@@ -231,6 +231,56 @@ fn import_reports_every_bad_episode_and_fails() {
     assert_eq!(o.status.code(), Some(2));
 }
 
+/// Grippers goals that accept any of several items (`domains/testdata/any-item`): the oracle
+/// plans, which end with the goal action, pass our validator and, when `../shared` is present,
+/// the independent one (on the longest plan only: each call takes 5–15 s on these machines).
+#[test]
+fn any_item_goals_import_and_pass_both_validators() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("grippers-any");
+    let file = common::repo().join("domains/testdata/any-item/grippers.txt");
+    let o = common::run(&[
+        "bench",
+        "import-saycanpay",
+        file.to_str().unwrap(),
+        "--domain",
+        "grippers",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let rows = index(&out);
+    assert_eq!(rows.len(), 4);
+    let shared = common::shared_dir();
+    if shared.is_none() {
+        common::skip("../shared is absent: the any-item plans are checked by our validator only");
+    }
+    let domain = out.join("domain.pddl");
+    for r in &rows {
+        assert_eq!(r["valid"], true, "{r}");
+        let problem = out.join(r["problem"].as_str().unwrap());
+        let plan = out.join(r["plan"].as_str().unwrap());
+        let text = std::fs::read_to_string(&plan).unwrap();
+        assert!(text.contains("(done-picking-up "), "{text}");
+        let v = common::run(&[
+            "validate",
+            "-d",
+            domain.to_str().unwrap(),
+            "-p",
+            problem.to_str().unwrap(),
+            "--plan",
+            plan.to_str().unwrap(),
+        ]);
+        assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+        if let Some(shared) = shared.as_ref().filter(|_| r["seed"] == "2") {
+            match independent(shared, &domain, &problem, &plan) {
+                Some(ok) => assert!(ok, "validate-plan rejects {}", plan.display()),
+                None => common::skip("validate-plan could not decide (no venv?)"),
+            }
+        }
+    }
+}
+
 /// Runs `../shared/tools/validate-plan`; `None` when the tool cannot decide (no venv).
 fn independent(shared: &Path, domain: &Path, problem: &Path, plan: &Path) -> Option<bool> {
     let o = Command::new(shared.join("tools/validate-plan"))
