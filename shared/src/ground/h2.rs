@@ -30,6 +30,9 @@ struct Pairs {
     bits: Vec<u64>,
     /// Per fact: how often its row grew (an action's inputs changed when a sum changes).
     version: Vec<u64>,
+    /// The facts reached at all (the row of an empty precondition), and its version.
+    singles: Vec<u64>,
+    singles_version: u64,
 }
 
 impl Pairs {
@@ -70,101 +73,21 @@ impl Pairs {
 /// Runs h² and removes the actions it proves inapplicable and the facts it proves unreachable;
 /// sets `task.unsolvable` when two goal facts are h²-mutex.
 pub(super) fn prune_h2(task: &mut GroundTask) -> H2Pruned {
-    let n = task.facts.len();
-    let words = n.div_ceil(64).max(1);
-    let mut pairs = Pairs {
-        words,
-        bits: vec![0; n * words],
-        version: vec![0; n],
-    };
-    for &p in &task.init {
-        for &q in &task.init {
-            pairs.set(p, q);
-        }
-    }
-    // The facts reachable at all: the row of "no precondition".
-    let mut singles = vec![0u64; words];
-    let mut singles_version = 0u64;
-    for &p in &task.init {
-        singles[p as usize / 64] |= 1 << (p % 64);
-    }
-    let mut seen = vec![u64::MAX; task.actions.len()];
-    let mut mask = vec![0u64; words];
-    let mut fresh: Vec<u32> = Vec::new();
-    loop {
-        let mut changed = false;
-        for (ai, a) in task.actions.iter().enumerate() {
-            let inputs: u64 = if a.pre.is_empty() {
-                singles_version
-            } else {
-                a.pre.iter().map(|&r| pairs.version[r as usize]).sum()
-            };
-            if seen[ai] == inputs || !pairs.all_pairs(&a.pre) {
-                continue;
-            }
-            seen[ai] = inputs;
-            for (i, &p) in a.add.iter().enumerate() {
-                if singles[p as usize / 64] >> (p % 64) & 1 == 0 {
-                    singles[p as usize / 64] |= 1 << (p % 64);
-                    singles_version += 1;
-                }
-                for &q in &a.add[i..] {
-                    changed |= pairs.set_pair(p, q);
-                }
-            }
-            // Facts that may hold beside all preconditions and that the action leaves alone.
-            match a.pre.split_first() {
-                None => mask.copy_from_slice(&singles),
-                Some((&first, rest)) => {
-                    mask.copy_from_slice(pairs.row(first));
-                    for &r in rest {
-                        for (m, &x) in mask.iter_mut().zip(pairs.row(r)) {
-                            *m &= x;
-                        }
-                    }
-                }
-            }
-            for &f in a.del.iter().chain(&a.add) {
-                mask[f as usize / 64] &= !(1 << (f % 64));
-            }
-            for &p in &a.add {
-                fresh.clear();
-                for (w, (&m, &x)) in mask.iter().zip(pairs.row(p)).enumerate() {
-                    let mut new = m & !x;
-                    while new != 0 {
-                        fresh.push((w * 64) as u32 + new.trailing_zeros());
-                        new &= new - 1;
-                    }
-                }
-                for &q in &fresh {
-                    changed |= pairs.set_pair(p, q);
-                }
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    let reached: Vec<bool> = (0..n as u32).map(|f| pairs.has(f, f)).collect();
-    if !pairs.all_pairs(&task.goal) {
-        let pair = task.goal.iter().enumerate().find_map(|(i, &p)| {
-            task.goal[i..]
-                .iter()
-                .find(|&&q| !pairs.has(p, q))
-                .map(|&q| (p, q))
+    let pairs = reachable_pairs(task);
+    if let Some((p, q)) = unreachable_pair(&pairs, &task.goal) {
+        task.unsolvable.get_or_insert(if p == q {
+            format!("goal {} is unreachable (h²)", task.facts[p as usize])
+        } else {
+            format!(
+                "the goal facts {} and {} are mutex (h²): no reachable state has both",
+                task.facts[p as usize], task.facts[q as usize]
+            )
         });
-        if let Some((p, q)) = pair {
-            task.unsolvable.get_or_insert(if p == q {
-                format!("goal {} is unreachable (h²)", task.facts[p as usize])
-            } else {
-                format!(
-                    "the goal facts {} and {} are mutex (h²): no reachable state has both",
-                    task.facts[p as usize], task.facts[q as usize]
-                )
-            });
-        }
         return H2Pruned::default();
     }
+    let reached: Vec<bool> = (0..task.facts.len() as u32)
+        .map(|f| pairs.has(f, f))
+        .collect();
     let before = task.actions.len();
     task.actions.retain(|a| pairs.all_pairs(&a.pre));
     let pruned = H2Pruned {
@@ -173,4 +96,113 @@ pub(super) fn prune_h2(task: &mut GroundTask) -> H2Pruned {
     };
     super::retain_facts(task, &reached);
     pruned
+}
+
+/// Two facts of `facts` (possibly one fact twice) that h² never reaches together.
+fn unreachable_pair(pairs: &Pairs, facts: &[u32]) -> Option<(u32, u32)> {
+    facts.iter().enumerate().find_map(|(i, &p)| {
+        facts[i..]
+            .iter()
+            .find(|&&q| !pairs.has(p, q))
+            .map(|&q| (p, q))
+    })
+}
+
+/// The h² fixpoint from the initial state (see the module header).
+fn reachable_pairs(task: &GroundTask) -> Pairs {
+    let n = task.facts.len();
+    let words = n.div_ceil(64).max(1);
+    let mut pairs = Pairs {
+        words,
+        bits: vec![0; n * words],
+        version: vec![0; n],
+        singles: vec![0; words],
+        singles_version: 0,
+    };
+    for &p in &task.init {
+        pairs.reach(p);
+        for &q in &task.init {
+            pairs.set(p, q);
+        }
+    }
+    let mut seen = vec![u64::MAX; task.actions.len()];
+    let mut scratch = Scratch {
+        mask: vec![0; words],
+        fresh: Vec::new(),
+    };
+    loop {
+        let mut changed = false;
+        for (ai, a) in task.actions.iter().enumerate() {
+            let inputs: u64 = if a.pre.is_empty() {
+                pairs.singles_version
+            } else {
+                a.pre.iter().map(|&r| pairs.version[r as usize]).sum()
+            };
+            if seen[ai] == inputs || !pairs.all_pairs(&a.pre) {
+                continue;
+            }
+            seen[ai] = inputs;
+            changed |= pairs.apply(a, &mut scratch);
+        }
+        if !changed {
+            return pairs;
+        }
+    }
+}
+
+/// Buffers [`Pairs::apply`] reuses.
+struct Scratch {
+    mask: Vec<u64>,
+    fresh: Vec<u32>,
+}
+
+impl Pairs {
+    fn reach(&mut self, p: u32) {
+        let (w, bit) = (p as usize / 64, 1u64 << (p % 64));
+        if self.singles[w] & bit == 0 {
+            self.singles[w] |= bit;
+            self.singles_version += 1;
+        }
+    }
+
+    /// Adds the pairs an applicable action makes reachable; whether any was new.
+    fn apply(&mut self, a: &super::GroundAction, scratch: &mut Scratch) -> bool {
+        let mut changed = false;
+        for (i, &p) in a.add.iter().enumerate() {
+            self.reach(p);
+            for &q in &a.add[i..] {
+                changed |= self.set_pair(p, q);
+            }
+        }
+        // Facts that may hold beside all preconditions and that the action leaves alone.
+        let mask = &mut scratch.mask;
+        match a.pre.split_first() {
+            None => mask.copy_from_slice(&self.singles),
+            Some((&first, rest)) => {
+                mask.copy_from_slice(self.row(first));
+                for &r in rest {
+                    for (m, &x) in mask.iter_mut().zip(self.row(r)) {
+                        *m &= x;
+                    }
+                }
+            }
+        }
+        for &f in a.del.iter().chain(&a.add) {
+            mask[f as usize / 64] &= !(1 << (f % 64));
+        }
+        for &p in &a.add {
+            scratch.fresh.clear();
+            for (w, (&m, &x)) in scratch.mask.iter().zip(self.row(p)).enumerate() {
+                let mut new = m & !x;
+                while new != 0 {
+                    scratch.fresh.push((w * 64) as u32 + new.trailing_zeros());
+                    new &= new - 1;
+                }
+            }
+            for &q in &scratch.fresh {
+                changed |= self.set_pair(p, q);
+            }
+        }
+        changed
+    }
 }

@@ -171,17 +171,17 @@ pub const DEFAULT_CANDIDATE_LIMIT: usize = 100_000;
 pub fn synthesize(domain: &DomainModel, candidate_limit: usize) -> Synthesis {
     let schemas: Vec<Normalized> = domain.schemas.iter().filter_map(normalize).collect();
     let n_preds = domain.predicates.len();
-    let mut fluent = vec![false; n_preds];
+    // Per predicate: the schemas that add it (the only ones that can raise a count).
     let mut adders: Vec<Vec<usize>> = vec![Vec::new(); n_preds];
+    let mut fluent = vec![false; n_preds];
     for (si, s) in schemas.iter().enumerate() {
         for a in &s.add {
-            fluent[a.predicate as usize] = true;
             if adders[a.predicate as usize].last() != Some(&si) {
                 adders[a.predicate as usize].push(si);
             }
         }
-        for d in &s.del {
-            fluent[d.predicate as usize] = true;
+        for a in s.add.iter().chain(&s.del) {
+            fluent[a.predicate as usize] = true;
         }
     }
     let mut queue = VecDeque::new();
@@ -191,16 +191,40 @@ pub fn synthesize(domain: &DomainModel, candidate_limit: usize) -> Synthesis {
             queue.push_back(inv);
         }
     };
+    for inv in initial_candidates(domain, &fluent) {
+        enqueue(inv, &mut queue);
+    }
+    let mut out = Synthesis::default();
+    while let Some(mut inv) = queue.pop_front() {
+        out.candidates += 1;
+        match first_failure(&inv, &schemas, &adders) {
+            None if !inv.is_trivial() => {
+                inv.count_preserving = schemas.iter().all(|s| preserves_count(&inv, s));
+                out.invariants.push(inv);
+            }
+            None | Some((_, Verdict::TooHeavy | Verdict::Balanced)) => {}
+            Some((si, Verdict::Unbalanced(add))) => {
+                for refined in refinements(&inv, &schemas[si], add) {
+                    enqueue(refined, &mut queue);
+                }
+            }
+        }
+    }
+    out.limit_reached = seen.len() >= candidate_limit;
+    out
+}
+
+/// One candidate per fluent predicate with no counted position, and one per argument position
+/// counted.
+fn initial_candidates(domain: &DomainModel, fluent: &[bool]) -> Vec<Invariant> {
+    let mut out = Vec::new();
     for (p, sig) in domain.predicates.iter().enumerate() {
         if !fluent[p] {
             continue;
         }
         let n = sig.params.len() as u32;
         let whole = (0..n).map(Some).collect();
-        enqueue(
-            Invariant::canonical(n, vec![part(p as u32, whole)]),
-            &mut queue,
-        );
+        out.push(Invariant::canonical(n, vec![part(p as u32, whole)]));
         for counted in 0..n {
             let args = (0..n)
                 .map(|i| match i.cmp(&counted) {
@@ -209,41 +233,30 @@ pub fn synthesize(domain: &DomainModel, candidate_limit: usize) -> Synthesis {
                     std::cmp::Ordering::Greater => Some(i - 1),
                 })
                 .collect();
-            enqueue(
-                Invariant::canonical(n - 1, vec![part(p as u32, args)]),
-                &mut queue,
-            );
+            out.push(Invariant::canonical(n - 1, vec![part(p as u32, args)]));
         }
     }
-    let mut out = Synthesis::default();
-    while let Some(mut inv) = queue.pop_front() {
-        out.candidates += 1;
-        let mut threats: Vec<usize> = inv
-            .parts
-            .iter()
-            .flat_map(|p| adders[p.predicate as usize].iter().copied())
-            .collect();
-        threats.sort_unstable();
-        threats.dedup();
-        let mut verdict = Verdict::Balanced;
-        for &si in &threats {
-            verdict = check_schema(&inv, &schemas[si]);
-            if verdict != Verdict::Balanced {
-                if let Verdict::Unbalanced(add) = verdict {
-                    for refined in refinements(&inv, &schemas[si], add) {
-                        enqueue(refined, &mut queue);
-                    }
-                }
-                break;
-            }
-        }
-        if verdict == Verdict::Balanced && !inv.is_trivial() {
-            inv.count_preserving = schemas.iter().all(|s| preserves_count(&inv, s));
-            out.invariants.push(inv);
-        }
-    }
-    out.limit_reached = seen.len() >= candidate_limit;
     out
+}
+
+/// The first schema (by index) that may raise a count of `inv`, and how; `None` when `inv` is
+/// balanced.
+fn first_failure(
+    inv: &Invariant,
+    schemas: &[Normalized],
+    adders: &[Vec<usize>],
+) -> Option<(usize, Verdict)> {
+    let mut threats: Vec<usize> = inv
+        .parts
+        .iter()
+        .flat_map(|p| adders[p.predicate as usize].iter().copied())
+        .collect();
+    threats.sort_unstable();
+    threats.dedup();
+    threats.into_iter().find_map(|si| {
+        let v = check_schema(inv, &schemas[si]);
+        (v != Verdict::Balanced).then_some((si, v))
+    })
 }
 
 fn part(predicate: PredicateId, args: Vec<Option<u32>>) -> InvariantPart {

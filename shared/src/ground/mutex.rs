@@ -267,8 +267,30 @@ pub(super) fn prune_mutex_actions(task: &mut GroundTask) -> Pruned {
     if mutex_actions == 0 {
         return Pruned::default(); // every fact stays reachable
     }
-    // Relaxed reachability over the remaining actions: an action fires when its last
-    // precondition is reached.
+    let (reached, fired) = relaxed_reachability(task);
+    let before = task.actions.len();
+    let mut fired = fired.into_iter();
+    task.actions
+        .retain(|_| fired.next().expect("one flag per action"));
+    let unreachable_actions = before - task.actions.len();
+    let unreachable_facts = reached.iter().filter(|r| !**r).count();
+    if let Some(&g) = task.goal.iter().find(|&&g| !reached[g as usize]) {
+        task.unsolvable.get_or_insert(format!(
+            "goal {} is unreachable once actions with mutex preconditions are removed",
+            task.facts[g as usize]
+        ));
+    }
+    super::retain_facts(task, &reached);
+    Pruned {
+        mutex_actions,
+        unreachable_actions,
+        unreachable_facts,
+    }
+}
+
+/// Relaxed reachability from the initial state over the task's actions: which facts are
+/// reached, and which actions fire (when their last precondition is reached).
+fn relaxed_reachability(task: &GroundTask) -> (Vec<bool>, Vec<bool>) {
     let n = task.facts.len();
     let readers = Csr::build(
         n,
@@ -289,11 +311,9 @@ pub(super) fn prune_mutex_actions(task: &mut GroundTask) -> Pruned {
     for &f in &task.init {
         reach(f, &mut reached, &mut queue);
     }
-    for (i, a) in task.actions.iter().enumerate() {
-        if missing[i] == 0 {
-            for &f in &a.add {
-                reach(f, &mut reached, &mut queue);
-            }
+    for (a, _) in task.actions.iter().zip(&missing).filter(|(_, &m)| m == 0) {
+        for &f in &a.add {
+            reach(f, &mut reached, &mut queue);
         }
     }
     while let Some(f) = queue.pop() {
@@ -306,24 +326,7 @@ pub(super) fn prune_mutex_actions(task: &mut GroundTask) -> Pruned {
             }
         }
     }
-    let before = task.actions.len();
-    let mut fired = missing.iter().map(|&m| m == 0);
-    task.actions
-        .retain(|_| fired.next().expect("one flag per action"));
-    let unreachable_actions = before - task.actions.len();
-    let unreachable_facts = reached.iter().filter(|r| !**r).count();
-    if let Some(&g) = task.goal.iter().find(|&&g| !reached[g as usize]) {
-        task.unsolvable.get_or_insert(format!(
-            "goal {} is unreachable once actions with mutex preconditions are removed",
-            task.facts[g as usize]
-        ));
-    }
-    super::retain_facts(task, &reached);
-    Pruned {
-        mutex_actions,
-        unreachable_actions,
-        unreachable_facts,
-    }
+    (reached, missing.iter().map(|&m| m == 0).collect())
 }
 
 /// A list of values per key (`0..keys`), stored flat: one allocation instead of one per key.
