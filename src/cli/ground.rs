@@ -23,7 +23,7 @@ pub struct GroundArgs {
     /// List the invariants found and the mutex groups (exactly-one or at-most-one) they give.
     #[arg(long, conflicts_with_all = ["dump", "json"])]
     mutexes: bool,
-    /// Keep actions whose preconditions are mutex (skips invariant synthesis), to measure
+    /// Keep actions whose preconditions are mutex (no invariant synthesis, no h²), to measure
     /// what the pruning removes.
     #[arg(long)]
     no_mutex_pruning: bool,
