@@ -5,7 +5,7 @@
 use crate::archipelago::{ClusterArchipelago, ClusterStats};
 use crate::journal::JobOutcome;
 use crate::state::{JobInput, Shared};
-use plahx_core::ground::{ground, GroundTask};
+use plahx_core::ground::GroundTask;
 use plahx_core::pddl::{parse_task, LiftedTask, SourceFile};
 use plahx_core::plahx::{
     island_sizes, ArchivedPlan, Driver, PlahxConfig, PlanSource, RunLimits, RunObserver,
@@ -89,7 +89,13 @@ fn prepare(spec: &v1::JobSpec) -> Result<Prepared, JobError> {
     let d = SourceFile::new(spec.domain_name.clone(), spec.domain_pddl.clone());
     let p = SourceFile::new(spec.problem_name.clone(), spec.problem_pddl.clone());
     let (lifted, _warnings) = parse_task(&d, &p).map_err(|e| JobError::Input(e.to_string()))?;
-    let task = ground(&lifted);
+    let task = plahx_core::ground::ground_with(
+        &lifted,
+        &plahx_core::ground::GroundOptions {
+            mutex_pruning: !spec.no_mutex_pruning,
+            ..Default::default()
+        },
+    );
     Ok(Prepared { lifted, task })
 }
 

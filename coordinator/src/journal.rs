@@ -35,6 +35,8 @@ pub struct SpecRecord {
     pub time_limit_s: Option<f64>,
     pub node_limit: Option<u64>,
     pub spread: String,
+    #[serde(default)]
+    pub no_mutex_pruning: bool,
 }
 
 impl From<&v1::JobSpec> for SpecRecord {
@@ -50,6 +52,7 @@ impl From<&v1::JobSpec> for SpecRecord {
             time_limit_s: s.time_limit_s,
             node_limit: s.node_limit,
             spread: s.spread.clone(),
+            no_mutex_pruning: s.no_mutex_pruning,
         }
     }
 }
@@ -67,6 +70,7 @@ impl From<SpecRecord> for v1::JobSpec {
             time_limit_s: s.time_limit_s,
             node_limit: s.node_limit,
             spread: s.spread,
+            no_mutex_pruning: s.no_mutex_pruning,
         }
     }
 }
@@ -233,6 +237,7 @@ mod tests {
             time_limit_s: Some(1.5),
             node_limit: None,
             spread: "auto".into(),
+            no_mutex_pruning: false,
         }
     }
 

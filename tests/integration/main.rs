@@ -7,4 +7,5 @@ mod common;
 mod corpus;
 mod crosscheck;
 mod domains;
+mod mutex;
 mod plahx;

@@ -157,7 +157,6 @@ pub fn run_whole(
     threads: usize,
     cancel: Arc<AtomicBool>,
 ) -> Result<String, String> {
-    use plahx_core::ground::ground;
     use plahx_core::pddl::{parse_task, SourceFile};
     use plahx_core::plahx::RunLimits;
     use plahx_core::planner::{plahx_and_validate, search_and_validate, Algorithm};
@@ -167,7 +166,13 @@ pub fn run_whole(
     let d = SourceFile::new(spec.domain_name.clone(), spec.domain_pddl.clone());
     let p = SourceFile::new(spec.problem_name.clone(), spec.problem_pddl.clone());
     let (lifted, _) = parse_task(&d, &p).map_err(|e| e.to_string())?;
-    let task = ground(&lifted);
+    let task = plahx_core::ground::ground_with(
+        &lifted,
+        &plahx_core::ground::GroundOptions {
+            mutex_pruning: !spec.no_mutex_pruning,
+            ..Default::default()
+        },
+    );
     let time = spec.time_limit_s.map(Duration::from_secs_f64);
     let report = if spec.planner == "plahx" {
         let mut config = PlahxConfig::from_toml(&spec.config_toml).map_err(|e| e.to_string())?;
