@@ -2,6 +2,7 @@
 
 mod bench;
 mod ground;
+mod peer;
 mod plan;
 mod validate;
 
@@ -86,6 +87,9 @@ enum Command {
     Ground(ground::GroundArgs),
     /// Benchmarks: generate and import task sets, compare against reference planners.
     Bench(bench::BenchArgs),
+    /// The far end of a transport for `bench cluster` and the tests (not for direct use).
+    #[command(hide = true)]
+    TransportPeer(peer::PeerArgs),
 }
 
 pub fn run(cli: Cli) -> Exit {
@@ -94,6 +98,7 @@ pub fn run(cli: Cli) -> Exit {
         Command::Validate(a) => validate::run(a),
         Command::Ground(a) => ground::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::TransportPeer(a) => peer::run(a),
     }
 }
 

@@ -7,3 +7,4 @@ mod corpus;
 mod crosscheck;
 mod domains;
 mod plahx;
+mod transport;

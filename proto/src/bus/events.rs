@@ -114,3 +114,107 @@ impl<T: DeserializeOwned> EventSubscriber<T> {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::{BusConfig, MembershipEvent};
+    use serde::Deserialize;
+    use std::time::Duration;
+
+    #[derive(Serialize, Deserialize, Debug, PartialEq, Clone)]
+    struct Generation {
+        m: u32,
+        f_global: Option<u64>,
+    }
+
+    const PATIENCE: Duration = Duration::from_secs(20);
+
+    #[test]
+    fn events_and_membership_flow_from_router_to_client_and_back() {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()
+            .unwrap();
+        runtime.block_on(async {
+            let cluster = format!("unit{}", std::process::id());
+            let coordinator = Bus::open(
+                &BusConfig::coordinator("127.0.0.1:0".parse().unwrap()),
+                &cluster,
+            )
+            .await
+            .unwrap();
+            let router = coordinator.listen_addr().unwrap();
+            let watcher = Bus::open(&BusConfig::member(router), &cluster)
+                .await
+                .unwrap();
+
+            // Membership: a token declared and dropped in the watcher's session.
+            let mut members = coordinator.watch_members().await.unwrap();
+            let token = watcher.declare_member("w7").await.unwrap();
+            let joined = tokio::time::timeout(PATIENCE, members.next())
+                .await
+                .unwrap();
+            assert_eq!(joined, Some(MembershipEvent::Joined("w7".into())));
+            drop(token);
+            let left = tokio::time::timeout(PATIENCE, members.next())
+                .await
+                .unwrap();
+            assert_eq!(left, Some(MembershipEvent::Left("w7".into())));
+
+            // Events: the coordinator publishes, the watcher subscribes to every run.
+            let mut events = watcher.event_subscriber::<Generation>(None).await.unwrap();
+            let publisher = coordinator
+                .event_publisher::<Generation>("run-1")
+                .await
+                .unwrap();
+            let sent = Generation {
+                m: 3,
+                f_global: Some(12),
+            };
+            // A subscription takes a moment to reach the router: publish until one arrives.
+            let received = loop {
+                publisher.publish(&sent).await.unwrap();
+                match tokio::time::timeout(Duration::from_millis(200), events.next()).await {
+                    Ok(event) => break event.expect("subscriber open").unwrap(),
+                    Err(_) => continue,
+                }
+            };
+            assert_eq!(
+                received,
+                RunEvent {
+                    run: "run-1".into(),
+                    event: sent
+                }
+            );
+
+            // Malformed JSON on the key space is an error, not a panic.
+            coordinator
+                .session()
+                .put(run_events_key(&cluster, "run-2"), "{not json")
+                .await
+                .unwrap();
+            let bad = loop {
+                match tokio::time::timeout(PATIENCE, events.next())
+                    .await
+                    .unwrap()
+                    .unwrap()
+                {
+                    Err(e) => break e,
+                    Ok(_) => continue, // a late duplicate of the retries above
+                }
+            };
+            assert!(matches!(bad, BusError::BadEvent { .. }), "{bad}");
+            watcher.close().await.unwrap();
+            coordinator.close().await.unwrap();
+        });
+    }
+
+    #[test]
+    fn names_with_key_expression_syntax_are_refused() {
+        assert!(check_name("run id", "a*b").is_err());
+        assert!(check_name("run id", "").is_err());
+        assert!(check_name("run id", &"x".repeat(65)).is_err());
+    }
+}

@@ -10,6 +10,9 @@
 //! - `plahx/<cluster>/workers/<name>`: a worker's liveliness token ([`membership`]);
 //! - `plahx/<cluster>/runs/<run>/events`: JSON run events ([`events`]).
 //!
+//! Runtime: zenoh runs on tokio and refuses tokio's current-thread scheduler; call these
+//! functions from a multi-thread runtime (one worker thread is enough).
+//!
 //! Failure detection: a process that dies closes its TCP connection (the kernel does it even
 //! after SIGKILL), and the router drops its tokens at once. A process that stops answering
 //! without closing (SIGSTOP, a hung host) is dropped when its *lease* runs out: each side

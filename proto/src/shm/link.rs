@@ -56,6 +56,7 @@ pub struct ShmReceiver {
     listener: Listener<Ipc>,
     frames: PubSubFactory<Ipc, [u8], FrameHeader>,
     expected_sequence: u64,
+    spin_before_wait: Duration,
     _node: Arc<NodeHandle>,
 }
 
@@ -201,6 +202,7 @@ fn open_receiver(
         listener,
         frames,
         expected_sequence: 1,
+        spin_before_wait: config.spin_before_wait,
         _node: node.clone(),
     })
 }
@@ -296,7 +298,9 @@ impl ShmReceiver {
         timeout: Duration,
         read: impl FnOnce(&[u8]) -> R,
     ) -> Result<Option<R>, ShmError> {
-        let deadline = Instant::now() + timeout;
+        let start = Instant::now();
+        let deadline = start + timeout;
+        let spin_until = start + self.spin_before_wait.min(timeout);
         let mut read = Some(read);
         loop {
             if let Some(sample) = self
@@ -315,11 +319,17 @@ impl ShmReceiver {
                 }
                 self.expected_sequence += 1;
                 let read = read.take().expect("read is used once");
+                // Wake-ups of frames taken while spinning are consumed by later waits,
+                // which then find nothing and wait again.
                 return Ok(Some(read(sample.payload())));
             }
             let now = Instant::now();
             if now >= deadline {
                 return Ok(None);
+            }
+            if now < spin_until {
+                std::hint::spin_loop();
+                continue;
             }
             // Notifications that arrived since the last wait are counted, so a frame sent
             // between `receive` above and this wait wakes us at once.

@@ -109,6 +109,10 @@ pub struct ShmConfig {
     pub initial_frame_len: usize,
     /// Frames a receiver may have queued before sends fail with [`ShmError::NotDelivered`].
     pub queue_depth: usize,
+    /// How long a receiver polls shared memory before it sleeps in the listener. Zero (the
+    /// default) sleeps at once and costs no CPU; a few tens of µs save the two wake-ups of a
+    /// round trip when the peer answers quickly, at the price of a busy core meanwhile.
+    pub spin_before_wait: Duration,
 }
 
 /// Longest prefix accepted: it leaves room for iceoryx2's own names in a 255-byte file name.
@@ -142,6 +146,7 @@ impl ShmConfig {
             max_frame_len: 16 << 20,
             initial_frame_len: 64 << 10,
             queue_depth: 64,
+            spin_before_wait: Duration::ZERO,
         })
     }
 

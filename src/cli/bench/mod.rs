@@ -1,6 +1,8 @@
-//! `plahx bench …`: benchmark data (generate, import) and measurements (compare).
+//! `plahx bench …`: benchmark data (generate, import) and measurements (compare, planners,
+//! sweep, cluster).
 
 mod baselines;
+mod cluster;
 mod compare;
 mod generate;
 mod import;
@@ -31,6 +33,9 @@ enum BenchCommand {
     Planners(planners::PlannersArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
+    /// Cluster transports: signal round trip over shm, gRPC and raw TCP between two processes,
+    /// and zenoh's detection of a killed or stopped worker.
+    Cluster(cluster::ClusterArgs),
 }
 
 pub fn run(a: BenchArgs) -> Exit {
@@ -40,5 +45,6 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::Compare(a) => compare::run(a),
         BenchCommand::Sweep(a) => sweep::run(a),
         BenchCommand::Planners(a) => planners::run(a),
+        BenchCommand::Cluster(a) => cluster::run(a),
     }
 }
