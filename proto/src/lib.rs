@@ -1,7 +1,8 @@
 //! Everything on the wire between PLAHX processes.
 //!
-//! - [`v1`]: the gRPC schema between the coordinator and its workers (`proto/plahx.proto`) and
-//!   the code tonic and prost generate from it;
+//! - [`v1`]: the gRPC schema between the coordinator, its workers and its clients
+//!   (`proto/plahx.proto`, compiled by tonic and prost), and [`convert`], the checked
+//!   conversions between its island messages and the core's;
 //! - [`bench`]: the echo service of `plahx bench cluster` (`proto/bench.proto`);
 //! - [`grpc`]: server and channel builders (keepalive, size limits, TCP_NODELAY), the bearer
 //!   token, the loopback-only rule and the `--ready-file` listener;
@@ -10,9 +11,10 @@
 //! - [`bus`]: zenoh membership (liveliness tokens) and run events.
 //!
 //! ```
-//! use plahx_proto::v1::{envelope::Signal, Bound, Envelope};
-//! let e = Envelope { run_id: "r1".into(), from_island: 2, signal: Some(Signal::Bound(Bound { value: 7 })) };
-//! assert!(matches!(e.signal, Some(Signal::Bound(Bound { value: 7 }))));
+//! use plahx_proto::v1::{input_signal::Kind, Bound, InputSignal};
+//! let s = InputSignal { kind: Some(Kind::Bound(Bound { value: 7 })) };
+//! let core = plahx_core::plahx::InputSignal::try_from(s).unwrap();
+//! assert_eq!(core, plahx_core::plahx::InputSignal::Bound { value: 7 });
 //! ```
 
 pub mod bus;
@@ -29,3 +31,8 @@ pub mod v1 {
 pub mod bench {
     tonic::include_proto!("plahx.bench.v1");
 }
+
+pub mod convert;
+
+/// The protocol version a coordinator and a worker must agree on at `Join`.
+pub const PROTOCOL_VERSION: u32 = 1;
