@@ -316,7 +316,7 @@ mod tests {
 
     fn fitness(score: u32) -> Fitness {
         Fitness {
-            unsolved: score % 2 == 0,
+            unsolved: score.is_multiple_of(2),
             score,
             subspace: 17,
         }

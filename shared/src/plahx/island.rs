@@ -249,7 +249,7 @@ impl Island {
                 });
             }
         }
-        if ctx.config.islands > 1 && m % ctx.config.migrate_every == 0 {
+        if ctx.config.islands > 1 && m.is_multiple_of(ctx.config.migrate_every) {
             outputs.push(OutputSignal::Migrants {
                 generation: step.generation,
                 migrants: select_best(&self.members, ctx.config.migrants),

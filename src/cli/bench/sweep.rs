@@ -203,7 +203,7 @@ pub fn run(a: SweepArgs) -> Exit {
                     }
                 }
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if n % 200 == 0 || n == jobs.len() {
+                if n.is_multiple_of(200) || n == jobs.len() {
                     eprintln!(
                         "  {n}/{} runs, {:.0}s",
                         jobs.len(),
