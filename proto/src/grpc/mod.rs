@@ -35,17 +35,25 @@ pub struct GrpcOptions {
     pub max_message_bytes: usize,
     /// Timeout of establishing a connection (client side).
     pub connect_timeout: Duration,
+    /// HTTP/2 flow-control window of one stream, in bytes. h2's default of 64 KiB makes a
+    /// 64 KiB message wait for a WINDOW_UPDATE, one extra round trip per message.
+    pub stream_window_bytes: u32,
+    /// HTTP/2 flow-control window of a whole connection, in bytes.
+    pub connection_window_bytes: u32,
 }
 
 impl Default for GrpcOptions {
     /// 10 s keepalive with a 5 s timeout; 64 MiB messages (a ground task of a large IPC
-    /// instance is tens of MiB of JSON); 5 s to connect.
+    /// instance is tens of MiB of JSON); 5 s to connect; 2 MiB stream and 8 MiB connection
+    /// windows.
     fn default() -> Self {
         GrpcOptions {
             keepalive_interval: Duration::from_secs(10),
             keepalive_timeout: Duration::from_secs(5),
             max_message_bytes: 64 << 20,
             connect_timeout: Duration::from_secs(5),
+            stream_window_bytes: 2 << 20,
+            connection_window_bytes: 8 << 20,
         }
     }
 }
@@ -63,6 +71,8 @@ pub fn server(options: &GrpcOptions, check: TokenCheck) -> AuthServer {
         .tcp_nodelay(true)
         .http2_keepalive_interval(Some(options.keepalive_interval))
         .http2_keepalive_timeout(Some(options.keepalive_timeout))
+        .initial_stream_window_size(options.stream_window_bytes)
+        .initial_connection_window_size(options.connection_window_bytes)
         .layer(InterceptorLayer::new(check))
 }
 
@@ -78,5 +88,7 @@ pub fn endpoint(url: &str, options: &GrpcOptions) -> Result<Endpoint, tonic::tra
         .connect_timeout(options.connect_timeout)
         .http2_keep_alive_interval(options.keepalive_interval)
         .keep_alive_timeout(options.keepalive_timeout)
-        .keep_alive_while_idle(true))
+        .keep_alive_while_idle(true)
+        .initial_stream_window_size(options.stream_window_bytes)
+        .initial_connection_window_size(options.connection_window_bytes))
 }
