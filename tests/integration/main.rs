@@ -9,3 +9,4 @@ mod crosscheck;
 mod domains;
 mod mutex;
 mod plahx;
+mod transport;

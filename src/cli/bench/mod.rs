@@ -1,6 +1,8 @@
-//! `plahx bench …`: benchmark data (generate, import) and measurements (compare).
+//! `plahx bench …`: benchmark data (generate, import) and measurements (compare, planners,
+//! sweep, cluster).
 
 mod baselines;
+mod cluster;
 mod compare;
 mod generate;
 mod ground;
@@ -35,6 +37,9 @@ enum BenchCommand {
     Ground(ground::GroundBenchArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
+    /// Cluster transports: signal round trip over shm, gRPC and raw TCP between two processes,
+    /// and zenoh's detection of a killed or stopped worker.
+    Cluster(cluster::ClusterArgs),
 }
 
 pub fn run(a: BenchArgs) -> Exit {
@@ -45,5 +50,6 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::Sweep(a) => sweep::run(a),
         BenchCommand::Ground(a) => ground::run(a),
         BenchCommand::Planners(a) => planners::run(a),
+        BenchCommand::Cluster(a) => cluster::run(a),
     }
 }
