@@ -53,6 +53,10 @@ pub struct LlmFlags {
     /// embedded: evaluate every prompt from scratch (no KV reuse of the shared prefix).
     #[arg(long)]
     pub no_prefix_reuse: bool,
+    /// Let Z leave out facts the domain's invariants determine (a clear block, an empty
+    /// hand); the demonstrations leave them out too, and the checker completes them.
+    #[arg(long)]
+    pub fewer_facts: bool,
     /// embedded: threads for llama.cpp [default: all cores].
     #[arg(long, value_name = "N")]
     pub llm_threads: Option<usize>,
@@ -133,6 +137,9 @@ impl LlmFlags {
         }
         if self.no_prefix_reuse {
             c.prefix_reuse = false;
+        }
+        if self.fewer_facts {
+            c.complete_facts = true;
         }
         if c.llm_url.is_some() && self.llm.is_none() && c.llm == BackendKind::Embedded {
             // --llm-url alone means a served model.

@@ -7,6 +7,7 @@ mod daemon;
 mod ground;
 mod llm;
 mod model;
+mod peer;
 mod plan;
 mod solve;
 mod translate;
@@ -115,6 +116,9 @@ enum Command {
     Watch(watch::WatchArgs),
     /// Show a coordinator's workers and jobs.
     Status(watch::StatusArgs),
+    /// The far end of a transport for `bench cluster` and the tests (not for direct use).
+    #[command(hide = true)]
+    TransportPeer(peer::PeerArgs),
 }
 
 pub fn run(cli: Cli) -> Exit {
@@ -131,6 +135,7 @@ pub fn run(cli: Cli) -> Exit {
         Command::Worker(a) => daemon::worker(a),
         Command::Watch(a) => watch::run(a),
         Command::Status(a) => watch::status(a),
+        Command::TransportPeer(a) => peer::run(a),
     }
 }
 

@@ -3,7 +3,7 @@
 use super::{interrupt_flag, load_task_sources, Exit, EXIT_CODES_HELP};
 use crate::examples;
 use clap::Args;
-use plahx_core::ground::ground;
+use plahx_core::ground::{ground_with, GroundOptions};
 use plahx_core::heuristic::HeuristicKind;
 use plahx_core::pddl::SourceFile;
 use plahx_core::plahx::{
@@ -73,10 +73,15 @@ pub struct PlanArgs {
         help_heading = "Cluster"
     )]
     token_file: Option<PathBuf>,
-    /// With --cluster: spread the islands over the workers (always), run the job whole on
-    /// one worker (never), or decide by the task's size (auto).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "always", "never"], help_heading = "Cluster")]
+    /// With --cluster: spread the islands over the free workers (always), run the job whole
+    /// on one worker (never), or let the coordinator decide from the task's size and its
+    /// queue (auto, what sweeps use).
+    #[arg(long, default_value = "always", value_parser = ["auto", "always", "never"], help_heading = "Cluster")]
     spread: String,
+    /// Keep ground actions whose preconditions are mutex (see `plahx ground`), to measure
+    /// what the pruning buys.
+    #[arg(long)]
+    no_mutex_pruning: bool,
     #[command(flatten)]
     plahx: PlahxFlags,
 }
@@ -277,7 +282,13 @@ pub fn run(a: PlanArgs) -> Exit {
     if let Some(url) = &a.cluster {
         return on_cluster(&a, url, &dsrc, &psrc, &lifted, plahx_config, cancel);
     }
-    let task = ground(&lifted);
+    let task = ground_with(
+        &lifted,
+        &GroundOptions {
+            mutex_pruning: !a.no_mutex_pruning,
+            ..GroundOptions::default()
+        },
+    );
     tracing::info!(
         actions = task.stats.actions,
         facts = task.stats.facts,
@@ -365,6 +376,7 @@ fn on_cluster(
         time_limit_s: a.time_limit,
         node_limit: a.node_limit,
         spread: a.spread.clone(),
+        no_mutex_pruning: a.no_mutex_pruning,
     };
     match super::client::submit(url, token, spec, cancel) {
         Ok(mut result) => {

@@ -68,6 +68,7 @@ pub fn run(a: TranslateArgs) -> Exit {
         demos: shots.as_deref(),
         truth: None,
         grammar: None,
+        fewer_facts: None,
         verifier: None,
     }) {
         Ok(t) => t,

@@ -7,5 +7,7 @@ mod common;
 mod corpus;
 mod crosscheck;
 mod domains;
+mod mutex;
 mod plahx;
 mod translate;
+mod transport;

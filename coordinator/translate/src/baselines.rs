@@ -298,6 +298,7 @@ fn attempt_of(answer: &Answer, extracted: String, failure: Option<Failure>) -> A
         generation_seconds: c.generation_seconds,
         reused_prompt_tokens: c.reused_prompt_tokens,
         cached: c.cached,
+        completed_facts: 0,
     }
 }
 

@@ -91,8 +91,8 @@ pub struct TranslateConfig {
     /// embedded: keep the KV cache of the shared prompt prefix between requests
     /// (`--no-prefix-reuse`).
     pub prefix_reuse: bool,
-    /// Let Z omit facts the domain's invariants determine and complete them mechanically.
-    /// Pending on the invariant analysis in `plahx-core`; refused when set.
+    /// Let Z omit facts the domain's invariants determine (the demonstrations omit them too)
+    /// and complete them mechanically before checking (`--fewer-facts`; see `facts.rs`).
     pub complete_facts: bool,
     /// embedded: threads (0 = all cores).
     pub threads: usize,
@@ -165,13 +165,6 @@ impl TranslateConfig {
                 "repair must be at most 10 rounds, not {}",
                 self.repair
             ));
-        }
-        if self.complete_facts {
-            return Err(
-                "complete_facts is pending on the invariant (mutex group) analysis of plahx-core \
-                 and cannot be switched on yet"
-                    .into(),
-            );
         }
         if self.llm == BackendKind::Openai && self.llm_url.is_none() {
             return Err(

@@ -1,27 +1,158 @@
 //! "Fewer facts to write": where the domain's invariants determine a fact (a clear block, an
-//! empty hand), Z may leave it out and a [`FactCompletion`] adds it back before checking.
+//! empty hand), Z may leave it out and [`FactCompletion::complete`] adds it back before the
+//! checked task is planned.
 //!
-//! The invariants must be found mechanically (mutex groups, as Fast Downward's translator
-//! finds them), not listed per domain. That analysis is being built in `plahx-core` on another
-//! branch; this module is the seam it will plug into. Until then the only implementation is
-//! [`Pending`], which completes nothing, and `complete_facts = true` is refused by
-//! [`crate::TranslateConfig::check`].
+//! The invariants are found mechanically by `plahx-core`'s lifted invariant synthesis (the
+//! mutex groups Fast Downward's translator finds), never listed per domain. Its
+//! `ground::completion::open_instances` lists the instances of count-preserving invariants that
+//! a partial state leaves empty, each with the atoms that could fill it; an instance with one
+//! candidate determines that atom. [`FactCompletion`] holds a domain's invariants and uses
+//! them both ways:
+//! - [`FactCompletion::complete`] fills determined atoms into a task's initial state, one at a
+//!   time until nothing more is determined (an added atom may settle another instance);
+//! - [`FactCompletion::omit`] drops, greedily, every initial atom that completion restores, so
+//!   the demonstrations show the model the short Z it may write.
 
-use plahx_core::abstraction::Abstraction;
-use plahx_core::pddl::DomainModel;
+use plahx_core::abstraction::{self, Abstraction};
+use plahx_core::ground::completion::open_instances;
+use plahx_core::ground::invariants::{synthesize, Invariant, DEFAULT_CANDIDATE_LIMIT};
+use plahx_core::pddl::{DomainModel, GroundAtom, LiftedTask, SourceFile};
+use std::collections::HashSet;
 
-/// Adds the facts of `z` that the domain's invariants determine; returns how many it added.
-pub trait FactCompletion: Send + Sync {
-    /// Completes `z` in place.
-    fn complete(&self, domain: &DomainModel, z: &mut Abstraction) -> usize;
+/// A domain's invariants, for completing and shortening initial states.
+#[derive(Clone, Debug)]
+pub struct FactCompletion {
+    invariants: Vec<Invariant>,
 }
 
-/// The placeholder until the invariant analysis lands: adds nothing.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Pending;
+impl FactCompletion {
+    /// Synthesises the invariants of `domain` (cheap: the analysis is on the action schemas).
+    pub fn new(domain: &DomainModel) -> FactCompletion {
+        FactCompletion {
+            invariants: synthesize(domain, DEFAULT_CANDIDATE_LIMIT).invariants,
+        }
+    }
 
-impl FactCompletion for Pending {
-    fn complete(&self, _domain: &DomainModel, _z: &mut Abstraction) -> usize {
-        0
+    /// The atoms completion adds to `init`, in the order it adds them.
+    fn determined(&self, task: &LiftedTask, init: &[GroundAtom]) -> Vec<GroundAtom> {
+        let mut state = init.to_vec();
+        let mut added = Vec::new();
+        loop {
+            let open = open_instances(task, &self.invariants, &state);
+            let Some(atom) = open
+                .into_iter()
+                .find(|o| o.candidates.len() == 1)
+                .map(|o| o.candidates[0].clone())
+            else {
+                return added;
+            };
+            state.push(atom.clone());
+            added.push(atom);
+        }
+    }
+
+    /// Adds the determined atoms to `task`'s initial state; returns how many.
+    ///
+    /// ```
+    /// use plahx_core::abstraction;
+    /// use plahx_core::pddl::SourceFile;
+    /// use plahx_translate::facts::FactCompletion;
+    /// let blocks = plahx_domains::Domain::Blocks.model();
+    /// // Nothing said about the hand or which blocks are clear.
+    /// let z = SourceFile::new("z", "(:objects a b - block)\n(:init (on a b) (ontable b))\n(:goal (on b a))");
+    /// let mut task = abstraction::check(blocks, &z).unwrap().0;
+    /// let added = FactCompletion::new(blocks).complete(&mut task);
+    /// assert_eq!(added, 2);
+    /// let names: Vec<String> = task.init.iter().map(|a| task.atom_name(a)).collect();
+    /// assert!(names.contains(&"(handempty)".to_string()) && names.contains(&"(clear a)".to_string()));
+    /// ```
+    pub fn complete(&self, task: &mut LiftedTask) -> usize {
+        let added = self.determined(task, &task.init);
+        let n = added.len();
+        task.init.extend(added);
+        n
+    }
+
+    /// `task` with every initial atom left out that [`complete`](Self::complete) restores
+    /// exactly (greedy, in the task's order).
+    pub fn omit(&self, task: &LiftedTask) -> LiftedTask {
+        let full: HashSet<&GroundAtom> = task.init.iter().collect();
+        let mut kept = task.init.clone();
+        for atom in &task.init {
+            let Some(i) = kept.iter().position(|a| a == atom) else {
+                continue;
+            };
+            let mut trial = kept.clone();
+            trial.remove(i);
+            let restored = self.determined(task, &trial);
+            let same = trial.len() + restored.len() == full.len()
+                && trial.iter().chain(&restored).all(|a| full.contains(a));
+            if same {
+                kept = trial;
+            }
+        }
+        let mut short = task.clone();
+        short.init = kept;
+        short
+    }
+
+    /// The text of a checked Z with the determined facts left out (a demonstration's z_i).
+    /// A Z that does not check is returned unchanged.
+    pub fn omit_text(&self, domain: &DomainModel, z: &str) -> String {
+        match abstraction::check(domain, &SourceFile::new("demonstration", z)) {
+            Ok((task, _)) => Abstraction::from_task(&self.omit(&task)).to_string(),
+            Err(_) => z.to_string(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plahx_domains::generate::candidate;
+    use plahx_domains::Domain;
+
+    /// For generated tasks of every paper domain: the short Z is no longer, it checks, and
+    /// completing it gives back exactly the full initial state.
+    #[test]
+    fn omitted_facts_are_restored_exactly_on_generated_tasks() {
+        let mut shortened = 0;
+        for d in Domain::ALL {
+            let fc = FactCompletion::new(d.model());
+            for k in 0..20 {
+                let Some(inst) = candidate(d, 7, k).unwrap() else {
+                    continue;
+                };
+                let z = inst.abstraction.to_string();
+                let task = abstraction::check(d.model(), &SourceFile::new("z", &z))
+                    .unwrap()
+                    .0;
+                let short_text = fc.omit_text(d.model(), &z);
+                assert!(short_text.len() <= z.len(), "{d}: {short_text}");
+                let mut short = abstraction::check(d.model(), &SourceFile::new("s", &short_text))
+                    .unwrap()
+                    .0;
+                if short.init.len() < task.init.len() {
+                    shortened += 1;
+                }
+                fc.complete(&mut short);
+                let full: HashSet<String> = task.init.iter().map(|a| task.atom_name(a)).collect();
+                let back: HashSet<String> = short.init.iter().map(|a| short.atom_name(a)).collect();
+                assert_eq!(back, full, "{d} #{k}");
+            }
+        }
+        assert!(shortened > 0, "no task had a determined fact");
+    }
+
+    /// A complete state gains nothing.
+    #[test]
+    fn a_complete_state_gains_nothing() {
+        let d = Domain::Blocks;
+        let inst = (0..50).find_map(|k| candidate(d, 3, k).unwrap()).unwrap();
+        let z = inst.abstraction.to_string();
+        let mut task = abstraction::check(d.model(), &SourceFile::new("z", &z))
+            .unwrap()
+            .0;
+        assert_eq!(FactCompletion::new(d.model()).complete(&mut task), 0);
     }
 }

@@ -174,10 +174,27 @@ pub fn vocabulary(model: &DomainModel) -> String {
 /// assert!(p.messages[0].content.contains("(on ?a - block ?b - block)"));
 /// ```
 pub fn abstraction_prompt(domain: &TargetDomain, shots: &[Demonstration], query: &str) -> Prompt {
+    abstraction_prompt_with(domain, shots, query, false)
+}
+
+/// [`abstraction_prompt`], optionally telling the model that facts the others determine may
+/// be left out (fewer-facts mode: the demonstrations then leave them out too).
+pub fn abstraction_prompt_with(
+    domain: &TargetDomain,
+    shots: &[Demonstration],
+    query: &str,
+    fewer_facts: bool,
+) -> Prompt {
+    let init = if fewer_facts {
+        "the atoms true at the start (atoms that follow from the others, such as a block being \
+         clear or the hand being empty, may be left out)"
+    } else {
+        "every atom true at the start"
+    };
     let system = format!(
         "You translate a robot task written in English into its minimal abstraction Z for the \
          PDDL domain `{}`. Z is exactly three lines: (:objects NAME ... - TYPE ...), then \
-         (:init ATOM ...) with every atom true at the start, then (:goal ATOM ...) with the \
+         (:init ATOM ...) with {init}, then (:goal ATOM ...) with the \
          atoms the task asks for.\n{}\nAnswer with Z only.",
         domain.name,
         vocabulary(&domain.model)

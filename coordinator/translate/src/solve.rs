@@ -154,6 +154,7 @@ pub fn solve_text_with(
         demos,
         truth: None,
         grammar: None,
+        fewer_facts: None,
         verifier: Some(&mut verifier),
     })?;
     if let Some(e) = planner_error {

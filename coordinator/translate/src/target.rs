@@ -57,9 +57,20 @@ impl TargetDomain {
         })
     }
 
-    /// `blocks|hanoi|grippers|rearrangement` or a path to a domain file.
+    /// `blocks|hanoi|grippers|rearrangement` (`blocksworld` names Blocks too) or a path to
+    /// a domain file.
+    ///
+    /// ```
+    /// use plahx_translate::TargetDomain;
+    /// assert_eq!(TargetDomain::resolve("blocksworld").unwrap().name, "blocks");
+    /// assert!(TargetDomain::resolve("sokoban").is_err());
+    /// ```
     pub fn resolve(spec: &str) -> Result<TargetDomain, TranslateError> {
-        match spec.parse::<Domain>() {
+        let alias = match spec.trim().to_ascii_lowercase().as_str() {
+            "blocksworld" | "blocks-world" | "blocks_world" => "blocks".to_string(),
+            _ => spec.to_string(),
+        };
+        match alias.parse::<Domain>() {
             Ok(d) => Ok(Self::builtin(d)),
             Err(_) if Path::new(spec).is_file() => Self::from_file(Path::new(spec)),
             Err(_) => Err(TranslateError::Config(format!(

@@ -24,10 +24,11 @@ use crate::config::{BackendKind, TranslateConfig};
 use crate::demos::{self, Demonstration};
 use crate::error::{Failure, OutcomeClass, TranslateError};
 use crate::extract::{self, Form};
+use crate::facts::FactCompletion;
 use crate::grammar;
 #[cfg(feature = "embedded")]
 use crate::models;
-use crate::prompt::{abstraction_prompt, Prompt};
+use crate::prompt::{abstraction_prompt_with, Prompt};
 use crate::target::TargetDomain;
 use plahx_core::abstraction::{self, Abstraction};
 use plahx_core::pddl::LiftedTask;
@@ -65,6 +66,9 @@ pub struct Attempt {
     pub reused_prompt_tokens: usize,
     /// Answered from the completion cache.
     pub cached: bool,
+    /// Facts the invariants determined and the checker added (fewer-facts mode).
+    #[serde(default)]
+    pub completed_facts: usize,
 }
 
 /// The result of translating one task.
@@ -130,6 +134,8 @@ pub struct TranslateRequest<'a> {
     pub truth: Option<&'a str>,
     /// Grammar decoding for this request (`None`: as configured).
     pub grammar: Option<bool>,
+    /// Fewer facts to write for this request (`None`: as configured, `complete_facts`).
+    pub fewer_facts: Option<bool>,
     /// Judges a checked task (the planner): `Err(feedback)` makes the round fail as
     /// plan-invalid and, with rounds left, sends the feedback back to the model.
     pub verifier: Option<&'a mut dyn FnMut(&LiftedTask) -> Result<(), String>>,
@@ -443,6 +449,7 @@ impl Translator {
             demos: None,
             truth: None,
             grammar: None,
+            fewer_facts: None,
             verifier: None,
         })
     }
@@ -463,9 +470,25 @@ impl Translator {
             }
         };
         let shots = &shots[..shots.len().min(self.config.shots)];
+        let fewer = req.fewer_facts.unwrap_or(self.config.complete_facts);
+        let completion = fewer.then(|| FactCompletion::new(&req.domain.model));
+        let short_shots: Vec<Demonstration>;
+        let shots = match &completion {
+            Some(fc) => {
+                short_shots = shots
+                    .iter()
+                    .map(|d| Demonstration {
+                        z: fc.omit_text(&req.domain.model, &d.z),
+                        ..d.clone()
+                    })
+                    .collect();
+                &short_shots[..]
+            }
+            None => shots,
+        };
         let text = req.text.trim();
         let grammar = self.grammar_for(req.domain, shots, text, req.grammar);
-        let mut prompt = abstraction_prompt(req.domain, shots, text);
+        let mut prompt = abstraction_prompt_with(req.domain, shots, text, fewer);
         let mut attempts = Vec::new();
         let mut result = None;
         for round in 0..=self.config.repair {
@@ -476,7 +499,12 @@ impl Translator {
                 req.truth,
                 self.config.max_tokens,
             )?;
-            let (attempt, task) = judge_z(req.domain, &answer, req.verifier.as_deref_mut());
+            let (attempt, task) = judge_z(
+                req.domain,
+                &answer,
+                completion.as_ref(),
+                req.verifier.as_deref_mut(),
+            );
             let retry = match &attempt.failure {
                 Some(f) if round < self.config.repair => match f.class {
                     OutcomeClass::SyntaxError | OutcomeClass::PlanInvalid => Some(feedback(f)),
@@ -524,6 +552,7 @@ fn feedback(f: &Failure) -> String {
 fn judge_z<'v>(
     domain: &TargetDomain,
     answer: &Answer,
+    completion: Option<&FactCompletion>,
     verifier: Option<&mut (dyn FnMut(&LiftedTask) -> Result<(), String> + 'v)>,
 ) -> (Attempt, Option<LiftedTask>) {
     let c = &answer.completion;
@@ -540,6 +569,7 @@ fn judge_z<'v>(
         generation_seconds: c.generation_seconds,
         reused_prompt_tokens: c.reused_prompt_tokens,
         cached: c.cached,
+        completed_facts: 0,
     };
     if answer.overflow {
         attempt.failure = Some(Failure::new(
@@ -560,7 +590,10 @@ fn judge_z<'v>(
         return (attempt, None);
     }
     match abstraction::check(&domain.model, &src) {
-        Ok((task, _warnings)) => {
+        Ok((mut task, _warnings)) => {
+            if let Some(fc) = completion {
+                attempt.completed_facts = fc.complete(&mut task);
+            }
             if let Some(v) = verifier {
                 if let Err(msg) = v(&task) {
                     attempt.failure = Some(Failure::new(OutcomeClass::PlanInvalid, msg));

@@ -58,6 +58,7 @@ fn run(t: &Translator, grammar: bool) -> plahx_translate::Translation {
         demos: Some(&shots),
         truth: None,
         grammar: Some(grammar),
+        fewer_facts: None,
         verifier: None,
     })
     .unwrap()

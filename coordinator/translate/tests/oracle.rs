@@ -52,6 +52,7 @@ fn with_truth(t: &Translator, truth: &str) -> plahx_translate::Translation {
         demos: Some(&[]),
         truth: Some(truth),
         grammar: None,
+        fewer_facts: None,
         verifier: None,
     })
     .unwrap()
@@ -174,6 +175,7 @@ fn a_planner_failure_is_plan_invalid() {
             demos: Some(&[]),
             truth: Some(truth),
             grammar: None,
+            fewer_facts: None,
             verifier: Some(&mut |task| {
                 let r = plahx_translate::solve::PlanStage::plan(&LocalPlanner::default(), task)?;
                 if r.status == plahx_core::planner::Status::Solved {

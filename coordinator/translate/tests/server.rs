@@ -122,6 +122,7 @@ fn a_real_server_answers_under_the_grammar_with_usage_and_its_own_tokenizer() {
             demos: Some(&shots),
             truth: None,
             grammar: Some(true),
+            fewer_facts: None,
             verifier: None,
         })
         .unwrap();

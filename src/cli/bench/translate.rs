@@ -58,6 +58,14 @@ pub struct TranslateBenchArgs {
     /// PLAHX with the grammar on, off, or both.
     #[arg(long, value_delimiter = ',', default_value = "on,off")]
     grammar: Vec<String>,
+    /// PLAHX with fewer facts to write (invariant-determined facts left out of Z and
+    /// completed by the checker) off, on, or both (`-fewer` in the method name).
+    #[arg(long, value_delimiter = ',', default_value = "off")]
+    fewer_facts: Vec<String>,
+    /// Blocks tasks asked twice through a fresh completion cache: the first pass misses,
+    /// the second hits (0 = skip).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    cache_check: usize,
     /// Instances per domain for the token count against k = 1…6 (prompts only, no model
     /// answers; 0 = skip).
     #[arg(long, default_value_t = 10, value_name = "N")]
@@ -124,6 +132,8 @@ struct Record {
     seconds: f64,
     message: Option<String>,
     drift: Option<f64>,
+    /// Facts the checker completed (fewer-facts mode), over every round.
+    completed_facts: usize,
 }
 
 fn read_index(dir: &Path, count: usize) -> Result<Bench, String> {
@@ -264,6 +274,7 @@ fn record(
         seconds,
         message,
         drift,
+        completed_facts: attempts.iter().map(|a| a.completed_facts).sum(),
     }
 }
 
@@ -271,11 +282,11 @@ fn run_plahx(
     t: &Translator,
     bench: &Bench,
     shots: &[Demonstration],
-    grammar: bool,
+    (grammar, fewer): (bool, bool),
     judge: &mut PlahxJudge,
     oracle: bool,
 ) -> Result<Vec<Record>, String> {
-    let method = if grammar { "plahx" } else { "plahx-nogrammar" };
+    let method = &plahx_method(grammar, fewer);
     let mut out = Vec::new();
     for inst in &bench.instances {
         let started = Instant::now();
@@ -294,6 +305,7 @@ fn run_plahx(
                 demos: Some(shots),
                 truth: oracle.then_some(inst.z_text.as_str()),
                 grammar: Some(grammar),
+                fewer_facts: Some(fewer),
                 verifier: (t.config().repair > 0).then_some(&mut verifier as _),
             })
             .map_err(|e| e.to_string())?;
@@ -319,6 +331,27 @@ fn run_plahx(
         );
     }
     Ok(out)
+}
+
+/// `plahx`, `plahx-nogrammar`, `plahx-fewer`, `plahx-nogrammar-fewer`.
+fn plahx_method(grammar: bool, fewer: bool) -> String {
+    format!(
+        "plahx{}{}",
+        if grammar { "" } else { "-nogrammar" },
+        if fewer { "-fewer" } else { "" }
+    )
+}
+
+/// Parses an `on,off` list.
+fn switch_values(flag: &str, values: &[String]) -> Result<Vec<bool>, String> {
+    values
+        .iter()
+        .map(|v| match v.as_str() {
+            "on" => Ok(true),
+            "off" => Ok(false),
+            _ => Err(format!("--{flag} takes on and/or off, not `{v}`")),
+        })
+        .collect()
 }
 
 fn progress(method: &str, domain: &str, done: usize, total: usize, class: OutcomeClass) {
@@ -779,6 +812,7 @@ fn speed_run(a: &TranslateBenchArgs, bench: &Bench, n: usize) -> Result<String, 
                     demos: Some(&shots),
                     truth: None,
                     grammar: None,
+                    fewer_facts: None,
                     verifier: None,
                 })
                 .map_err(|e| e.to_string())?;
@@ -804,6 +838,48 @@ fn speed_run(a: &TranslateBenchArgs, bench: &Bench, n: usize) -> Result<String, 
             super::baselines::median(&secs).unwrap_or(0.0),
             tokens.0 as f64 / f64::max(gen, 1e-9),
             tokens.1 / secs.len().max(1)
+        );
+    }
+    Ok(s)
+}
+
+/// Asks `n` translations twice through a fresh cache in a temporary directory.
+fn cache_run(a: &TranslateBenchArgs, bench: &Bench, n: usize) -> Result<String, String> {
+    let dir = tempfile::tempdir().map_err(|e| format!("temporary cache: {e}"))?;
+    let mut flags = a.llm.clone();
+    flags.no_cache = false;
+    let mut config = flags.config(None)?;
+    config.cache_path = Some(dir.path().join("completions.sqlite"));
+    let t = Translator::new(config).map_err(|e| e.to_string())?;
+    let exclude: HashSet<String> = bench.instances.iter().map(|i| i.z.to_string()).collect();
+    let shots = t
+        .demonstrations(&bench.domain, &exclude)
+        .map_err(|e| e.to_string())?;
+    let mut s = String::new();
+    for pass in 1..=2 {
+        let started = Instant::now();
+        let (mut tasks, mut hits) = (0usize, 0usize);
+        for inst in bench.instances.iter().take(n) {
+            let tr = t
+                .translate_with(TranslateRequest {
+                    domain: &bench.domain,
+                    text: &inst.text,
+                    demos: Some(&shots),
+                    truth: None,
+                    grammar: None,
+                    fewer_facts: None,
+                    verifier: None,
+                })
+                .map_err(|e| e.to_string())?;
+            tasks += 1;
+            hits += usize::from(tr.attempts.iter().all(|x| x.cached));
+        }
+        let secs = started.elapsed().as_secs_f64();
+        let _ = writeln!(
+            s,
+            "| {} | {pass} | {tasks} | {hits} | {secs:.2} | {:.3} |",
+            bench.domain.name,
+            secs / tasks.max(1) as f64
         );
     }
     Ok(s)
@@ -888,15 +964,12 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
             Ok(())
         };
         if a.methods.iter().any(|m| m == "plahx") {
-            for g in &a.grammar {
-                let on = match g.as_str() {
-                    "on" => true,
-                    "off" => false,
-                    _ => return Err(format!("--grammar takes on and/or off, not `{g}`")),
-                };
-                run(if on { "plahx" } else { "plahx-nogrammar" }, &mut || {
-                    run_plahx(&translator, b, &shots, on, &mut judge, oracle)
-                })?;
+            for &g in &switch_values("grammar", &a.grammar)? {
+                for &f in &switch_values("fewer-facts", &a.fewer_facts)? {
+                    run(&plahx_method(g, f), &mut || {
+                        run_plahx(&translator, b, &shots, (g, f), &mut judge, oracle)
+                    })?;
+                }
             }
         }
         if let Some(fd) = &fd {
@@ -948,6 +1021,16 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
             drop(translator);
             speed.push_str("\n## Prefix reuse (no completion cache, PLAHX prompt, grammar as configured)\n\n| domain | prefix reuse | mean s/task | median s/task | generation tokens/s | reused prompt tokens/task |\n|---|---|---|---|---|---|\n");
             speed.push_str(&speed_run(a, b, a.speed)?);
+        }
+    }
+    if a.cache_check > 0 {
+        if let Some(b) = benches
+            .iter()
+            .find(|b| b.domain.name == "blocks")
+            .or(benches.first())
+        {
+            speed.push_str("\n## Completion cache (a fresh cache; pass 1 misses, pass 2 hits)\n\n| domain | pass | tasks | answered from the cache | total s | s/task |\n|---|---|---|---|---|---|\n");
+            speed.push_str(&cache_run(a, b, a.cache_check)?);
         }
     }
     write("speed.md", &speed)?;
