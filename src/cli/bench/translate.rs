@@ -60,8 +60,9 @@ pub struct TranslateBenchArgs {
     grammar: Vec<String>,
     /// PLAHX with fewer facts to write (invariant-determined facts left out of Z and
     /// completed by the checker) off, on, or both (`-fewer` in the method name).
+    /// (Not `--fewer-facts`: that flag of the shared model flags sets the default.)
     #[arg(long, value_delimiter = ',', default_value = "off")]
-    fewer_facts: Vec<String>,
+    fewer_facts_runs: Vec<String>,
     /// Blocks tasks asked twice through a fresh completion cache: the first pass misses,
     /// the second hits (0 = skip).
     #[arg(long, default_value_t = 0, value_name = "N")]
@@ -965,7 +966,7 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
         };
         if a.methods.iter().any(|m| m == "plahx") {
             for &g in &switch_values("grammar", &a.grammar)? {
-                for &f in &switch_values("fewer-facts", &a.fewer_facts)? {
+                for &f in &switch_values("fewer-facts-runs", &a.fewer_facts_runs)? {
                     run(&plahx_method(g, f), &mut || {
                         run_plahx(&translator, b, &shots, (g, f), &mut judge, oracle)
                     })?;
