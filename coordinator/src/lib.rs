@@ -11,15 +11,20 @@
 //! - [`scheduler`]: the job queue, workers pulling jobs as they free up;
 //! - [`job`]: one job from submission to validated result;
 //! - [`archipelago`]: a job's islands on the workers, behind the core's `Archipelago` trait;
-//! - [`journal`]: the state directory.
+//! - [`journal`]: the state directory;
+//! - [`membership`] and [`events`]: zenoh liveliness tokens and run events;
+//! - [`shm`]: the shared-memory data path to workers on this host.
 
 pub mod archipelago;
+pub mod events;
 pub mod job;
 pub mod journal;
+pub mod membership;
 pub mod options;
 pub mod registry;
 pub mod scheduler;
 pub mod service;
+pub mod shm;
 pub mod state;
 
 pub use options::{check_bind, read_token, CoordinatorOptions};
@@ -53,40 +58,6 @@ pub enum ServeError {
     Server(#[from] tonic::transport::Error),
 }
 
-/// This machine's identity for the shared-memory decision: the kernel's boot id and the
-/// host name (two containers on one kernel share the boot id but not necessarily /dev/shm,
-/// so the host name is part of it).
-pub fn host_id() -> String {
-    let boot = std::fs::read_to_string("/proc/sys/kernel/random/boot_id").unwrap_or_default();
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
-    format!("{}@{}", boot.trim(), host.trim())
-}
-
-/// Whether this build can offer shared memory.
-pub fn shm_available() -> bool {
-    false
-}
-
-/// The shared-memory offer for a worker (service names under the cluster's prefix).
-pub fn shm_offer(shared: &Shared, worker: &str) -> plahx_proto::v1::ShmOffer {
-    let prefix = shared.options.shm_prefix.clone().unwrap_or_default();
-    plahx_proto::v1::ShmOffer {
-        to_worker: format!("{}/{worker}/down", shared.options.cluster),
-        to_coordinator: format!("{}/{worker}/up", shared.options.cluster),
-        prefix,
-        max_message_bytes: 0,
-    }
-}
-
-/// Opens the shared-memory link to a worker; generation messages to it go through the
-/// returned sender, and what it sends is handled like its gRPC messages.
-pub fn shm_link(
-    _shared: &Arc<Shared>,
-    _worker: &str,
-) -> Result<tokio::sync::mpsc::UnboundedSender<Vec<u8>>, String> {
-    Err("shared memory is not available in this build".into())
-}
-
 /// Checks the bearer token of every request.
 #[derive(Clone)]
 pub struct TokenCheck(Option<Arc<str>>);
@@ -116,10 +87,14 @@ fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
 
 /// Runs the coordinator until `shutdown` resolves.
 pub async fn serve(
-    options: CoordinatorOptions,
+    mut options: CoordinatorOptions,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
     check_bind(&options.listen, options.token.is_some()).map_err(ServeError::Config)?;
+    if let Some(zenoh) = &options.zenoh_listen {
+        check_bind(zenoh, options.token.is_some())
+            .map_err(|e| ServeError::Config(format!("--zenoh: {e}")))?;
+    }
     let journal = match &options.state_dir {
         Some(dir) => Some(
             journal::Journal::open(dir).map_err(|source| ServeError::StateDir {
@@ -142,7 +117,23 @@ pub async fn serve(
     let max = options.max_message_bytes;
     let token = TokenCheck(options.token.clone().map(Arc::from));
     let ready_file = options.ready_file.clone();
-    let shared = Arc::new(Shared::new(options, journal));
+    let shm = shm::config(&options).map_err(ServeError::Config)?;
+    let bus = match options.zenoh_listen {
+        Some(listen) => {
+            let config = plahx_proto::bus::BusConfig::coordinator(listen).with_lease(options.lease);
+            let bus = plahx_proto::bus::Bus::open(&config, &options.cluster)
+                .await
+                .map_err(|e| ServeError::Config(format!("--zenoh {listen}: {e}")))?;
+            options.zenoh_listen = bus.listen_addr();
+            tracing::info!(
+                "zenoh membership and events on tcp/{}",
+                bus.listen_addr().map_or(String::new(), |a| a.to_string())
+            );
+            Some(Arc::new(bus))
+        }
+        None => None,
+    };
+    let shared = Arc::new(Shared::new(options, journal, shm));
     let cluster = ClusterServer::new(service::ClusterService {
         shared: shared.clone(),
     })
@@ -154,6 +145,10 @@ pub async fn serve(
     .max_decoding_message_size(max)
     .max_encoding_message_size(max);
     tokio::spawn(watch_leases(shared.clone()));
+    if let Some(bus) = &bus {
+        tokio::spawn(membership::watch(shared.clone(), bus.clone()));
+        tokio::spawn(events::publish(shared.clone(), bus.clone()));
+    }
     tokio::spawn(scheduler::schedule(shared.clone()));
     // Jobs a previous life of this coordinator accepted but did not finish run again.
     let unfinished = shared
@@ -178,10 +173,33 @@ pub async fn serve(
         })?;
     }
     let incoming = tokio_stream::wrappers::TcpListenerStream::new(listener);
-    server
+    let served = server
         .serve_with_incoming_shutdown(incoming, shutdown)
-        .await?;
+        .await;
+    release_shared_memory(&shared).await;
+    if let Some(bus) = bus.and_then(|b| Arc::try_unwrap(b).ok()) {
+        let _ = bus.close().await;
+    }
+    served?;
     Ok(())
+}
+
+/// Closes every worker's shared-memory link and removes the prefix's files once no
+/// process uses them any more (workers of `plahx cluster` are stopped first).
+async fn release_shared_memory(shared: &Arc<Shared>) {
+    let Some(config) = shared.shm.clone() else {
+        return;
+    };
+    shared.registry().clear();
+    let removed = tokio::task::spawn_blocking(move || {
+        shm::remove_prefix_when_idle(&config, Duration::from_secs(3)).map(|_| config)
+    })
+    .await;
+    match removed {
+        Ok(Ok(config)) => tracing::debug!(prefix = config.prefix(), "shared memory removed"),
+        Ok(Err(e)) => tracing::info!("shared memory left in place: {e}"),
+        Err(e) => tracing::warn!("shared-memory cleanup: {e}"),
+    }
 }
 
 /// Writes `text` to `path` atomically (a reader never sees half of it).

@@ -30,8 +30,9 @@ pub struct CoordinatorOptions {
     pub shm_prefix: Option<String>,
     /// A name for this cluster (zenoh keys, logs).
     pub cluster: String,
-    /// Serve zenoh membership and events on this endpoint (`tcp/127.0.0.1:PORT`); none: off.
-    pub zenoh_listen: Option<String>,
+    /// Serve zenoh membership and events on this address (a router; port 0: any free
+    /// port); none: off.
+    pub zenoh_listen: Option<SocketAddr>,
 }
 
 impl Default for CoordinatorOptions {

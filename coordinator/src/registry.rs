@@ -8,6 +8,7 @@
 
 use plahx_proto::v1;
 use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use tokio::sync::mpsc::UnboundedSender;
 
@@ -27,31 +28,62 @@ impl Transport {
     }
 }
 
-/// Where to send a worker's messages.
+/// Where to send a worker's messages. Every message carries the next number of one
+/// sequence per attachment, so that the worker can merge the gRPC and shared-memory
+/// channels back into the order they were sent in.
 #[derive(Clone)]
 pub struct Outbox {
     /// The gRPC `Exchange` response stream: control messages, and generation messages when
     /// the transport is gRPC.
     pub grpc: UnboundedSender<Result<v1::CoordinatorMessage, tonic::Status>>,
-    /// The shared-memory sender for generation messages (transport = shm).
-    pub shm: Option<UnboundedSender<Vec<u8>>>,
+    /// The shared-memory link for generation messages (transport = shm).
+    pub shm: Option<Arc<crate::shm::ShmOut>>,
+    sequence: Arc<Mutex<u64>>,
 }
 
 impl Outbox {
+    pub fn new(
+        grpc: UnboundedSender<Result<v1::CoordinatorMessage, tonic::Status>>,
+        shm: Option<Arc<crate::shm::ShmOut>>,
+    ) -> Outbox {
+        Outbox {
+            grpc,
+            shm,
+            sequence: Arc::new(Mutex::new(0)),
+        }
+    }
+
     /// Sends a control message (always over gRPC). Returns false if the stream is gone.
     pub fn control(&self, body: v1::coordinator_message::Body) -> bool {
+        let mut sequence = self.sequence.lock().unwrap_or_else(|p| p.into_inner());
+        *sequence += 1;
         self.grpc
-            .send(Ok(v1::CoordinatorMessage { body: Some(body) }))
+            .send(Ok(v1::CoordinatorMessage {
+                seq: *sequence,
+                body: Some(body),
+            }))
             .is_ok()
     }
 
-    /// Sends a generation message over the worker's data transport.
+    /// Sends a generation message over the worker's data transport (gRPC when shared
+    /// memory cannot take it).
     pub fn data(&self, body: v1::coordinator_message::Body) -> bool {
-        let msg = v1::CoordinatorMessage { body: Some(body) };
-        match &self.shm {
-            Some(shm) => shm.send(prost::Message::encode_to_vec(&msg)).is_ok(),
-            None => self.grpc.send(Ok(msg)).is_ok(),
+        // The lock spans numbering and sending, so numbers leave in order on each channel.
+        let mut sequence = self.sequence.lock().unwrap_or_else(|p| p.into_inner());
+        *sequence += 1;
+        let msg = v1::CoordinatorMessage {
+            seq: *sequence,
+            body: Some(body),
+        };
+        if let Some(shm) = &self.shm {
+            match shm.send(prost::Message::encode_to_vec(&msg)) {
+                Ok(()) => return true,
+                Err((_, e)) => {
+                    tracing::debug!("shared memory refused a frame, sent over gRPC: {e}")
+                }
+            }
         }
+        self.grpc.send(Ok(msg)).is_ok()
     }
 }
 
@@ -126,6 +158,11 @@ impl Registry {
     /// Removes a worker; returns it if it was there.
     pub fn remove(&mut self, id: &str) -> Option<WorkerEntry> {
         self.workers.remove(id)
+    }
+
+    /// Forgets every worker (at shutdown: their outboxes and shared-memory links close).
+    pub fn clear(&mut self) {
+        self.workers.clear();
     }
 
     pub fn get(&self, id: &str) -> Option<&WorkerEntry> {

@@ -5,6 +5,7 @@ use crate::job;
 use crate::journal::JobOutcome;
 use crate::registry::{Outbox, Transport};
 use crate::state::{JobInput, Shared};
+use plahx_proto::host::HostId;
 use plahx_proto::v1::{
     self, cluster_server::Cluster, jobs_server::Jobs, worker_message::Body as W,
 };
@@ -39,7 +40,7 @@ impl Cluster for ClusterService {
             )));
         }
         let opts = &self.shared.options;
-        let same_host = !r.host_id.is_empty() && r.host_id == crate::host_id();
+        let same_host = !r.host_id.is_empty() && r.host_id == HostId::current().as_str();
         let transport = match r.transport.as_str() {
             "grpc" => Transport::Grpc,
             "shm" if !same_host => {
@@ -47,23 +48,18 @@ impl Cluster for ClusterService {
                     "--transport shm needs the worker on the coordinator's host (host ids differ); use grpc or auto",
                 ))
             }
-            "shm" if !opts.shm => {
+            "shm" if self.shared.shm.is_none() => {
                 return Err(Status::failed_precondition("this coordinator has shared memory switched off"))
             }
             "shm" => Transport::Shm,
             "auto" | "" => {
-                if same_host && opts.shm && crate::shm_available() {
+                if same_host && self.shared.shm.is_some() {
                     Transport::Shm
                 } else {
                     Transport::Grpc
                 }
             }
             other => return Err(Status::invalid_argument(format!("unknown transport `{other}`"))),
-        };
-        let transport = if transport == Transport::Shm && !crate::shm_available() {
-            Transport::Grpc
-        } else {
-            transport
         };
         let name = if r.name.is_empty() {
             format!("pid{}", r.pid)
@@ -79,8 +75,13 @@ impl Cluster for ClusterService {
             protocol_version: PROTOCOL_VERSION,
             worker_id: id.clone(),
             transport: transport.name().into(),
-            shm: (transport == Transport::Shm).then(|| crate::shm_offer(&self.shared, &id)),
-            zenoh_endpoint: opts.zenoh_listen.clone().unwrap_or_default(),
+            shm: match (&self.shared.shm, transport) {
+                (Some(config), Transport::Shm) => {
+                    Some(crate::shm::offer(config, &opts.cluster, &id))
+                }
+                _ => None,
+            },
+            zenoh_endpoint: opts.zenoh_listen.map(|a| a.to_string()).unwrap_or_default(),
             cluster: opts.cluster.clone(),
             heartbeat_ms: opts.heartbeat.as_millis() as u32,
             lease_ms: opts.lease.as_millis() as u32,
@@ -112,14 +113,14 @@ impl Cluster for ClusterService {
                 Status::not_found(format!("no joined worker `{id}`: call Join first"))
             })?;
         let shm = if transport == Transport::Shm {
-            match crate::shm_link(&self.shared, &id) {
+            match crate::shm::open(&self.shared, &id) {
                 Ok(link) => Some(link),
                 Err(e) => return Err(Status::unavailable(format!("shared memory: {e}"))),
             }
         } else {
             None
         };
-        let outbox = Outbox { grpc: tx, shm };
+        let outbox = Outbox::new(tx, shm);
         if !self.shared.registry().attach(&id, outbox) {
             return Err(Status::already_exists(format!(
                 "worker `{id}` is already attached"
@@ -191,7 +192,7 @@ pub struct JobsService {
     pub shared: Arc<Shared>,
 }
 
-fn result_event(job: &str, o: &JobOutcome) -> v1::JobEvent {
+pub(crate) fn result_event(job: &str, o: &JobOutcome) -> v1::JobEvent {
     v1::JobEvent {
         job_id: job.to_string(),
         seconds: 0.0,
@@ -256,7 +257,9 @@ impl Jobs for JobsService {
                         }
                     }
                     ev = events.recv() => {
-                        let mine = matches!(&ev, Ok(ev) if ev.job_id == job || ev.job_id.is_empty());
+                        // The result is sent below, once, with this request's view of it.
+                        let mine = matches!(&ev, Ok(ev) if (ev.job_id == job || ev.job_id.is_empty())
+                            && !matches!(ev.kind, Some(v1::job_event::Kind::Result(_))));
                         if let (true, Ok(ev)) = (mine, ev) {
                             let _ = tx.send(Ok(ev));
                         }

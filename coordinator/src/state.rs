@@ -73,6 +73,8 @@ pub struct Shared {
     pub started: Instant,
     /// Jobs finished since this coordinator started.
     pub finished: std::sync::atomic::AtomicU32,
+    /// This cluster's iceoryx2 prefix and limits; `None`: shared memory is off.
+    pub shm: Option<plahx_proto::shm::ShmConfig>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -82,7 +84,11 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 impl Shared {
-    pub fn new(options: CoordinatorOptions, journal: Option<Journal>) -> Shared {
+    pub fn new(
+        options: CoordinatorOptions,
+        journal: Option<Journal>,
+        shm: Option<plahx_proto::shm::ShmConfig>,
+    ) -> Shared {
         Shared {
             options,
             registry: Mutex::new(Registry::default()),
@@ -93,6 +99,7 @@ impl Shared {
             journal: journal.map(Mutex::new),
             started: Instant::now(),
             finished: Default::default(),
+            shm,
         }
     }
 
@@ -172,6 +179,10 @@ impl Shared {
             }
         }
         self.finished.fetch_add(1, Ordering::Relaxed);
+        // Watchers (gRPC `Watch`, zenoh) see the end of the job too.
+        let mut ended = crate::service::result_event(id, &outcome);
+        ended.seconds = self.started.elapsed().as_secs_f64();
+        let _ = self.events.send(ended);
         if let Some(slot) = slot {
             let _ = slot.outcome.send(Some(outcome));
         }

@@ -167,31 +167,3 @@ fn bound_text(b: u32) -> String {
         b.to_string()
     }
 }
-
-/// One event as a line of text (`plahx watch`).
-pub fn event_line(e: &v1::JobEvent) -> String {
-    let what = match &e.kind {
-        Some(Kind::Accepted(a)) => format!(
-            "accepted |A|={} |F|={} workers={}",
-            a.ground_actions,
-            a.ground_facts,
-            a.workers.join(",")
-        ),
-        Some(Kind::Generation(g)) => format!(
-            "generation {} f_global={} archive={}",
-            g.generation,
-            bound_text(g.f_global),
-            g.archive
-        ),
-        Some(Kind::Plan(p)) => format!(
-            "plan cost={} island={} generation={}",
-            p.cost, p.island, p.generation
-        ),
-        Some(Kind::Worker(w)) => format!("worker {} {} {}", w.worker, w.change, w.detail),
-        Some(Kind::Result(r)) if r.error.is_empty() => "finished".to_string(),
-        Some(Kind::Result(r)) => format!("failed: {}", r.error),
-        None => "?".into(),
-    };
-    let job = if e.job_id.is_empty() { "-" } else { &e.job_id };
-    format!("{:>9.3}s {job} {what}", e.seconds)
-}

@@ -192,6 +192,14 @@ pub fn run(a: ClusterArgs) -> Exit {
     }
 }
 
+/// The coordinator removes its prefix at a clean stop; this catches what a killed one left.
+fn remove_shared_memory(prefix: &str) {
+    match plahx_proto::shm::ShmConfig::new(prefix).map(|c| plahx_proto::shm::remove_prefix(&c)) {
+        Ok(Ok(_)) => {}
+        Ok(Err(e)) | Err(e) => eprintln!("warning: shared memory under {prefix}: {e}"),
+    }
+}
+
 fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
     let scratch =
@@ -210,7 +218,8 @@ fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
             .arg(&ready)
             .arg("--state-dir")
             .arg(&state_dir)
-            .args(["--shm-prefix", &prefix]),
+            .args(["--shm-prefix", &prefix])
+            .args(["--zenoh", "127.0.0.1:0"]),
     )?;
     let addr = wait_for_file(&ready, &mut children, Duration::from_secs(30))?;
     let url = format!("http://{addr}");
@@ -245,6 +254,7 @@ fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
         .status()
         .map_err(|e| format!("cannot run the command: {e}"))?;
     children.stop();
+    remove_shared_memory(&prefix);
     Ok(match status.code() {
         Some(0) => Exit::Success,
         Some(1) => Exit::Failure,

@@ -47,6 +47,11 @@ pub struct CoordinatorArgs {
     /// A name for this cluster (zenoh keys, logs).
     #[arg(long, default_value = "plahx", value_name = "NAME")]
     cluster: String,
+    /// Serve zenoh membership (workers' liveliness tokens) and run events on this address
+    /// (a zenoh router; port 0 picks a free one); `plahx watch zenoh/ADDR` follows them.
+    /// Off when absent.
+    #[arg(long, value_name = "ADDR")]
+    zenoh: Option<SocketAddr>,
 }
 
 #[derive(Args, Debug)]
@@ -127,6 +132,7 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         shm: !a.no_shm,
         shm_prefix: a.shm_prefix,
         cluster: a.cluster,
+        zenoh_listen: a.zenoh,
         ..CoordinatorOptions::default()
     };
     match runtime().block_on(plahx_coordinator::serve(options, stop_signal())) {

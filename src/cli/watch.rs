@@ -7,9 +7,13 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct WatchArgs {
-    /// The coordinator's URL (http://HOST:PORT).
-    #[arg(value_name = "URL")]
+    /// The coordinator's URL (http://HOST:PORT, over its gRPC Jobs service), or its zenoh
+    /// router (zenoh/HOST:PORT, the coordinator's --zenoh address).
+    #[arg(value_name = "URL|zenoh/ADDR")]
     target: String,
+    /// The cluster name (zenoh keys; the coordinator's --cluster).
+    #[arg(long, default_value = "plahx", value_name = "NAME")]
+    cluster: String,
     /// Only this job's events.
     #[arg(long, value_name = "ID")]
     job: Option<String>,
@@ -22,6 +26,9 @@ pub struct WatchArgs {
 }
 
 pub fn run(a: WatchArgs) -> Exit {
+    if let Some(addr) = a.target.strip_prefix("zenoh/") {
+        return watch_zenoh(addr, &a);
+    }
     let token = match &a.token_file {
         Some(f) => match plahx_coordinator::read_token(f) {
             Ok(t) => Some(t),
@@ -47,9 +54,9 @@ pub fn run(a: WatchArgs) -> Exit {
                 m = stream.message() => match m {
                     Ok(Some(e)) => {
                         if a.json {
-                            println!("{}", event_json(&e));
+                            println!("{}", plahx_coordinator::events::to_json(&e));
                         } else {
-                            println!("{}", super::client::event_line(&e));
+                            println!("{}", plahx_coordinator::events::to_line(&e));
                         }
                     }
                     Ok(None) => return Ok(()),
@@ -67,29 +74,51 @@ pub fn run(a: WatchArgs) -> Exit {
     }
 }
 
-fn event_json(e: &plahx_proto::v1::JobEvent) -> serde_json::Value {
-    use plahx_proto::v1::job_event::Kind;
-    let (kind, body) = match &e.kind {
-        Some(Kind::Accepted(a)) => (
-            "accepted",
-            serde_json::json!({"ground_actions": a.ground_actions, "ground_facts": a.ground_facts, "workers": a.workers}),
-        ),
-        Some(Kind::Generation(g)) => (
-            "generation",
-            serde_json::json!({"generation": g.generation, "f_global": g.f_global, "archive": g.archive}),
-        ),
-        Some(Kind::Plan(p)) => (
-            "plan",
-            serde_json::json!({"cost": p.cost, "island": p.island, "generation": p.generation}),
-        ),
-        Some(Kind::Worker(w)) => (
-            "worker",
-            serde_json::json!({"worker": w.worker, "change": w.change, "detail": w.detail}),
-        ),
-        Some(Kind::Result(r)) => ("result", serde_json::json!({"error": r.error})),
-        None => ("unknown", serde_json::json!({})),
+/// Follows the run events the coordinator publishes on zenoh (best effort: what is
+/// published while this watcher is connected).
+fn watch_zenoh(addr: &str, a: &WatchArgs) -> Exit {
+    let addr: std::net::SocketAddr = match addr.parse() {
+        Ok(addr) => addr,
+        Err(e) => {
+            eprintln!("error: zenoh address `{addr}`: {e} (expected zenoh/HOST:PORT)");
+            return Exit::InputError;
+        }
     };
-    serde_json::json!({"job": e.job_id, "seconds": e.seconds, "kind": kind, "event": body})
+    let result = super::daemon::runtime().block_on(async {
+        use plahx_proto::bus::{Bus, BusConfig};
+        let bus = Bus::open(&BusConfig::member(addr), &a.cluster)
+            .await
+            .map_err(|e| e.to_string())?;
+        let mut events = bus
+            .event_subscriber::<serde_json::Value>(a.job.as_deref())
+            .await
+            .map_err(|e| e.to_string())?;
+        eprintln!(
+            "watching {} on zenoh tcp/{addr} (cluster {})",
+            a.job
+                .as_deref()
+                .map_or("every run".to_string(), |j| format!("job {j}")),
+            a.cluster
+        );
+        loop {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => return Ok(()),
+                e = events.next() => match e {
+                    Some(Ok(e)) if a.json => println!("{}", e.event),
+                    Some(Ok(e)) => println!("{}", e.event["text"].as_str().unwrap_or("?")),
+                    Some(Err(e)) => eprintln!("warning: {e}"),
+                    None => return Ok::<(), String>(()),
+                }
+            }
+        }
+    });
+    match result {
+        Ok(()) => Exit::Success,
+        Err(e) => {
+            eprintln!("error: watch {}: {e}", a.target);
+            Exit::Failure
+        }
+    }
 }
 
 #[derive(Args, Debug)]

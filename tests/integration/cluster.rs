@@ -16,6 +16,8 @@ const MARK: &str = "PLAHX_TEST_MARK";
 /// A coordinator and its workers, killed on drop.
 struct TestCluster {
     url: String,
+    /// This cluster's iceoryx2 prefix (unique per test).
+    prefix: String,
     coordinator: Child,
     workers: Vec<Child>,
     dir: tempfile::TempDir,
@@ -24,11 +26,25 @@ struct TestCluster {
 
 impl TestCluster {
     fn start(workers: usize, transport: &str, token: Option<&str>) -> TestCluster {
+        Self::start_with(workers, transport, token, &[])
+    }
+
+    /// `extra`: more coordinator flags.
+    fn start_with(
+        workers: usize,
+        transport: &str,
+        token: Option<&str>,
+        extra: &[&str],
+    ) -> TestCluster {
         let dir = tempfile::tempdir().unwrap();
         let token = token.map(|t| write(dir.path(), "token", t));
+        let prefix = plahx_proto::shm::ShmConfig::unique("t")
+            .prefix()
+            .to_string();
         let mut c = TestCluster {
             url: String::new(),
-            coordinator: Self::spawn_coordinator(dir.path(), token.as_deref()),
+            coordinator: Self::spawn_coordinator(dir.path(), token.as_deref(), &prefix, extra),
+            prefix,
             workers: Vec::new(),
             dir,
             token,
@@ -45,7 +61,7 @@ impl TestCluster {
         c
     }
 
-    fn spawn_coordinator(dir: &Path, token: Option<&Path>) -> Child {
+    fn spawn_coordinator(dir: &Path, token: Option<&Path>, prefix: &str, extra: &[&str]) -> Child {
         let mut cmd = common::plahx();
         cmd.env(MARK, dir.as_os_str())
             .args([
@@ -60,7 +76,8 @@ impl TestCluster {
             .arg("--state-dir")
             .arg(dir.join("state"))
             .arg("--shm-prefix")
-            .arg(format!("plahx_t{}_", std::process::id()))
+            .arg(prefix)
+            .args(extra)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null());
@@ -156,6 +173,10 @@ impl Drop for TestCluster {
         }
         let _ = self.coordinator.kill();
         let _ = self.coordinator.wait();
+        // Killed processes leave their segments; the prefix is this test's alone.
+        if let Ok(config) = plahx_proto::shm::ShmConfig::new(&self.prefix) {
+            let _ = plahx_proto::shm::remove_prefix(&config);
+        }
     }
 }
 
@@ -258,6 +279,11 @@ fn two_workers_give_the_in_process_run(transport: &str) {
 #[test]
 fn two_grpc_workers_give_the_in_process_run() {
     two_workers_give_the_in_process_run("grpc");
+}
+
+#[test]
+fn two_shm_workers_give_the_in_process_run() {
+    two_workers_give_the_in_process_run("shm");
 }
 
 #[test]
@@ -396,26 +422,36 @@ fn marked_processes(mark: &str) -> Vec<u32> {
 fn single_machine_mode_leaves_no_process_behind() {
     let dir = tempfile::tempdir().unwrap();
     let mark = dir.path().to_str().unwrap().to_string();
-    let out = common::plahx()
+    let child = common::plahx()
         .env(MARK, &mark)
         .args([
             "cluster",
             "--workers",
             "2",
             "--transport",
-            "grpc",
+            "shm",
             "--",
             "plan",
             "--example",
             "blocksworld",
             "--json",
         ])
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    // `plahx cluster` names its iceoryx2 prefix after its process id.
+    let prefix = format!("plahx_{}_", child.id());
+    let out = child.wait_with_output().unwrap();
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let report = json(&out);
     assert_eq!(report["status"], "solved");
-    assert_eq!(report["cluster"]["transport"]["w1"], "grpc");
+    assert_eq!(report["cluster"]["transport"]["w1"], "shm");
+    assert_eq!(
+        plahx_proto::shm::leftover_files(&prefix).unwrap(),
+        Vec::<PathBuf>::new(),
+        "iceoryx2 files left behind"
+    );
     let deadline = Instant::now() + Duration::from_secs(5);
     loop {
         let left = marked_processes(&mark);
@@ -446,7 +482,7 @@ fn a_restarted_coordinator_does_not_rerun_finished_jobs() {
     let _ = c.coordinator.kill();
     let _ = c.coordinator.wait();
     std::fs::remove_file(c.dir.path().join("ready")).unwrap();
-    c.coordinator = TestCluster::spawn_coordinator(c.dir.path(), None);
+    c.coordinator = TestCluster::spawn_coordinator(c.dir.path(), None, &c.prefix, &[]);
     c.url = format!("http://{}", c.wait_ready());
     let again = c.plahx(&[
         "plan",
@@ -577,7 +613,7 @@ fn a_job_survives_the_coordinators_death() {
     assert_ne!(code(&out), 0, "the client loses its coordinator");
     // A new coordinator on the same state directory runs the job again by itself.
     std::fs::remove_file(c.dir.path().join("ready")).unwrap();
-    c.coordinator = TestCluster::spawn_coordinator(c.dir.path(), None);
+    c.coordinator = TestCluster::spawn_coordinator(c.dir.path(), None, &c.prefix, &[]);
     c.url = format!("http://{}", c.wait_ready());
     c.add_worker("w9", "grpc", None);
     let deadline = Instant::now() + Duration::from_secs(120);
@@ -599,5 +635,87 @@ fn a_job_survives_the_coordinators_death() {
     assert_eq!(
         text.lines().filter(|l| l.contains("\"finished\"")).count(),
         1
+    );
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The lines a child prints on one of its pipes, as they come.
+fn lines_of(pipe: impl std::io::Read + Send + 'static) -> std::sync::mpsc::Receiver<String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                return;
+            }
+        }
+    });
+    rx
+}
+
+#[test]
+fn zenoh_watch_follows_a_run_and_workers_hold_tokens() {
+    let zenoh = format!("127.0.0.1:{}", free_port());
+    let c = TestCluster::start_with(1, "grpc", None, &["--zenoh", &zenoh]);
+    let mut watcher = common::plahx()
+        .env(MARK, c.dir.path().as_os_str())
+        .args(["watch", &format!("zenoh/{zenoh}"), "--json"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let events = lines_of(watcher.stdout.take().unwrap());
+    let notes = lines_of(watcher.stderr.take().unwrap());
+    let first = notes.recv_timeout(Duration::from_secs(30));
+    assert!(
+        first.as_deref().is_ok_and(|l| l.starts_with("watching")),
+        "the watcher subscribed: {first:?}"
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    let out = c.plahx(&[
+        "plan",
+        "--example",
+        "blocksworld",
+        "--json",
+        "--cluster",
+        &c.url,
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let job = json(&out)["cluster"]["job"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    let mut kinds = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !kinds.iter().any(|k| k == "result") && Instant::now() < deadline {
+        let Ok(line) = events.recv_timeout(Duration::from_millis(200)) else {
+            continue;
+        };
+        let event: Value = serde_json::from_str(&line).expect("one JSON event per line");
+        assert!(
+            event["text"].is_string(),
+            "each event carries its text line: {line}"
+        );
+        if !job.is_empty() {
+            assert_eq!(event["job"], job.as_str(), "{line}");
+        }
+        kinds.push(event["kind"].as_str().unwrap().to_string());
+    }
+    let _ = watcher.kill();
+    let _ = watcher.wait();
+    assert!(
+        kinds.iter().any(|k| k == "accepted"),
+        "events seen: {kinds:?}"
+    );
+    assert!(
+        kinds.iter().any(|k| k == "result"),
+        "events seen: {kinds:?}"
     );
 }

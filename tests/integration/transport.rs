@@ -106,9 +106,16 @@ fn shm_frames_cross_two_processes_and_shutdown_leaves_no_file() {
 fn a_sigkilled_peers_shm_resources_are_cleaned_up() {
     let config = ShmConfig::unique("itstale");
     let id = LinkId::new("it", "doomed").unwrap();
-    let link = ShmLink::open(&config, &id, Side::Coordinator).unwrap();
+    let mut link = ShmLink::open(&config, &id, Side::Coordinator).unwrap();
     let mut peer = shm_peer(&config, "doomed");
     link.wait_for_peer(PATIENCE).unwrap();
+    // One echo first: the peer has opened all four services (a process killed half-way
+    // through creating a service leaves state iceoryx2 cannot clean, a different case).
+    link.send(b"ready?").unwrap();
+    assert!(
+        link.recv_timeout(PATIENCE).unwrap().is_some(),
+        "the peer echoes"
+    );
     peer.kill9();
     // The killed worker's node, ports and segments are still there until someone cleans up.
     let before = leftover_files(config.prefix()).unwrap().len();

@@ -3,9 +3,11 @@
 //! pool), exactly as the in-process planner does; or runs a whole job when asked. It
 //! reconnects with backoff when the coordinator goes away.
 //!
-//! Modules: [`job`] (a job's islands on one thread).
+//! Modules: [`job`] (a job's islands on one thread), [`shm`] (the shared-memory data path
+//! and the merge of both inbound channels).
 
 pub mod job;
+pub mod shm;
 
 use job::{JobCommand, JobOut};
 use plahx_proto::v1::{
@@ -171,7 +173,7 @@ async fn session(
         .join(v1::JoinRequest {
             protocol_version: PROTOCOL_VERSION,
             name: options.name.clone(),
-            host_id: host_id(),
+            host_id: plahx_proto::host::HostId::current().to_string(),
             threads: options.threads as u32,
             pid: std::process::id(),
             transport: options.transport.clone(),
@@ -223,48 +225,164 @@ async fn session(
     let control: Arc<dyn Fn(v1::WorkerMessage) + Send + Sync> = Arc::new(move |m| {
         let _ = grpc_out.send(m);
     });
-    let data = control.clone();
+    let link = open_shm(&reply, &id);
+    let data: Arc<dyn Fn(v1::WorkerMessage) + Send + Sync> = match &link {
+        Some(link) => {
+            let sender = link.sender.clone();
+            let control = control.clone();
+            Arc::new(move |m| {
+                if !shm::send(&sender, &m) {
+                    control(m)
+                }
+            })
+        }
+        None => control.clone(),
+    };
+    let mut shm_frames = link.map(|l| l.frames);
     let out = JobOut { data, control };
     let heartbeat = tokio::spawn(heartbeats(
         out_tx.clone(),
         Duration::from_millis(reply.heartbeat_ms.max(20) as u64),
     ));
     let mut jobs: BTreeMap<String, JobHandle> = BTreeMap::new();
-    let result = loop {
-        let msg = match inbound.message().await {
-            Ok(Some(m)) => m,
-            Ok(None) => break Err(SessionError::Ended),
-            Err(s) => break Err(SessionError::Stream(s)),
-        };
-        match msg.body {
-            Some(C::Assign(a)) => assign(&mut jobs, a, &out, options.threads),
-            Some(C::Step(s)) => match jobs.get(&s.job_id) {
-                Some(j) => {
-                    let _ = j.commands.send(JobCommand::Step(s));
-                }
-                None => tracing::warn!(job = %s.job_id, "step for a job this worker does not hold"),
+    // Dropped with the session: the token goes, and the coordinator sees the worker leave.
+    let membership = tokio::spawn(declare_member(reply.clone(), id.clone()));
+    let mut order = shm::Resequencer::default();
+    let result = 'session: loop {
+        let msg = tokio::select! {
+            m = inbound.message() => match m {
+                Ok(Some(m)) => m,
+                Ok(None) => break Err(SessionError::Ended),
+                Err(s) => break Err(SessionError::Stream(s)),
             },
-            Some(C::EndJob(e)) => {
-                if let Some(j) = jobs.remove(&e.job_id) {
-                    j.cancel.store(true, Ordering::SeqCst);
-                    let _ = j.commands.send(JobCommand::End);
-                }
+            frame = next_frame(&mut shm_frames) => match frame {
+                Some(m) => m,
+                None => continue,
+            },
+        };
+        for msg in order.push(msg) {
+            if let Some(end) = handle(&mut jobs, msg, &out, options.threads) {
+                break 'session end;
             }
-            Some(C::RunJob(r)) => run_whole(&mut jobs, r, &out, options.threads),
-            Some(C::Pong(_)) | Some(C::Heartbeat(_)) => {}
-            Some(C::Shutdown(s)) => {
-                tracing::warn!("the coordinator ended this session: {}", s.reason);
-                break Ok(());
-            }
-            None => {}
         }
     };
+    drop(shm_frames);
+    membership.abort();
+    drop(membership);
     heartbeat.abort();
     for (_, j) in jobs {
         j.cancel.store(true, Ordering::SeqCst);
         let _ = j.commands.send(JobCommand::End);
     }
     result
+}
+
+/// This worker's zenoh liveliness token (with its session), when the coordinator serves
+/// zenoh; held for the session, dropped (and seen leaving) when it ends.
+async fn declare_member(
+    reply: v1::JoinReply,
+    id: String,
+) -> Option<(plahx_proto::bus::Bus, plahx_proto::bus::MemberToken)> {
+    if reply.zenoh_endpoint.is_empty() {
+        return None;
+    }
+    let declared = async {
+        let addr: std::net::SocketAddr = reply
+            .zenoh_endpoint
+            .parse()
+            .map_err(|e| format!("endpoint {}: {e}", reply.zenoh_endpoint))?;
+        let lease = Duration::from_millis(reply.lease_ms.max(100) as u64);
+        let config = plahx_proto::bus::BusConfig::member(addr).with_lease(lease);
+        let bus = plahx_proto::bus::Bus::open(&config, &reply.cluster)
+            .await
+            .map_err(|e| e.to_string())?;
+        let token = bus.declare_member(&id).await.map_err(|e| e.to_string())?;
+        Ok::<_, String>((bus, token))
+    };
+    match declared.await {
+        Ok(member) => Some(member),
+        Err(e) => {
+            tracing::warn!("zenoh membership unavailable (gRPC heartbeats still count): {e}");
+            None
+        }
+    }
+}
+
+/// The link the coordinator offered, if any; a link that cannot be opened leaves the data
+/// on gRPC (the coordinator falls back the same way).
+fn open_shm(reply: &v1::JoinReply, id: &str) -> Option<shm::WorkerLink> {
+    let offer = reply.shm.as_ref().filter(|_| reply.transport == "shm")?;
+    match shm::open(offer, &reply.cluster, id) {
+        Ok(link) => Some(link),
+        Err(e) => {
+            tracing::warn!("shared memory unavailable, generation messages go over gRPC: {e}");
+            None
+        }
+    }
+}
+
+/// The next message from shared memory; pending forever without a link. `None`: a frame
+/// that was not a message (logged), or the link ended (then it is closed).
+async fn next_frame(
+    frames: &mut Option<plahx_proto::shm::AsyncShmReceiver>,
+) -> Option<v1::CoordinatorMessage> {
+    let Some(receiver) = frames.as_mut() else {
+        return std::future::pending().await;
+    };
+    match receiver.recv().await {
+        Some(Ok(bytes)) => {
+            match <v1::CoordinatorMessage as prost::Message>::decode(bytes.as_slice()) {
+                Ok(m) => Some(m),
+                Err(e) => {
+                    tracing::warn!("undecodable shared-memory frame: {e}");
+                    None
+                }
+            }
+        }
+        Some(Err(e)) => {
+            tracing::warn!("shared memory: {e}");
+            None
+        }
+        None => {
+            tracing::warn!("the shared-memory link closed; the session goes on over gRPC");
+            *frames = None;
+            None
+        }
+    }
+}
+
+/// Handles one coordinator message in order; `Some` ends the session.
+fn handle(
+    jobs: &mut BTreeMap<String, JobHandle>,
+    msg: v1::CoordinatorMessage,
+    out: &JobOut,
+    threads: usize,
+) -> Option<Result<(), SessionError>> {
+    match msg.body {
+        Some(C::Assign(a)) => assign(jobs, a, out, threads),
+        Some(C::Step(s)) => match jobs.get(&s.job_id) {
+            Some(j) => {
+                let _ = j.commands.send(JobCommand::Step(s));
+            }
+            None => {
+                tracing::warn!(job = %s.job_id, "step for a job this worker does not hold")
+            }
+        },
+        Some(C::EndJob(e)) => {
+            if let Some(j) = jobs.remove(&e.job_id) {
+                j.cancel.store(true, Ordering::SeqCst);
+                let _ = j.commands.send(JobCommand::End);
+            }
+        }
+        Some(C::RunJob(r)) => run_whole(jobs, r, out, threads),
+        Some(C::Pong(_)) | Some(C::Heartbeat(_)) => {}
+        Some(C::Shutdown(s)) => {
+            tracing::warn!("the coordinator ended this session: {}", s.reason);
+            return Some(Ok(()));
+        }
+        None => {}
+    }
+    None
 }
 
 async fn heartbeats(out: UnboundedSender<v1::WorkerMessage>, every: Duration) {
@@ -336,11 +454,4 @@ fn run_whole(jobs: &mut BTreeMap<String, JobHandle>, r: v1::RunJob, out: &JobOut
         };
         control(v1::WorkerMessage { body: Some(body) });
     });
-}
-
-/// This machine's identity (see `plahx_coordinator::host_id`; the two must agree).
-pub fn host_id() -> String {
-    let boot = std::fs::read_to_string("/proc/sys/kernel/random/boot_id").unwrap_or_default();
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
-    format!("{}@{}", boot.trim(), host.trim())
 }
