@@ -215,7 +215,10 @@ impl Jobs for JobsService {
         let spec = r
             .spec
             .ok_or_else(|| Status::invalid_argument("missing `spec`"))?;
-        if !matches!(spec.planner.as_str(), "plahx" | "astar" | "gbfs") {
+        if !matches!(spec.planner.as_str(), "plahx" | "astar" | "gbfs")
+            // Fast Downward configurations: the worker knows them (and names an unknown one).
+            && !spec.planner.starts_with("fd-")
+        {
             return Err(Status::invalid_argument(format!(
                 "unknown planner `{}`",
                 spec.planner

@@ -192,46 +192,84 @@ pub fn run(a: ClusterArgs) -> Exit {
     }
 }
 
+/// A coordinator and workers started by this process (`plahx cluster`, `plahx sweep`), stopped
+/// and reaped when dropped.
+pub struct LocalCluster {
+    children: Children,
+    pub url: String,
+    // Holds the ready file (and the default state directory) until the daemons are gone.
+    _scratch: tempfile::TempDir,
+}
+
+impl LocalCluster {
+    /// Starts the coordinator (journal in `state_dir`, default a temporary directory) and
+    /// `workers` workers of `threads` threads each, and waits until all have joined.
+    pub fn start(
+        workers: usize,
+        transport: &str,
+        threads: usize,
+        state_dir: Option<&Path>,
+    ) -> Result<LocalCluster, String> {
+        let exe =
+            std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+        let scratch =
+            tempfile::tempdir().map_err(|e| format!("cannot create a temporary directory: {e}"))?;
+        let ready = scratch.path().join("coordinator.addr");
+        let state_dir = state_dir.map_or_else(|| scratch.path().join("state"), Path::to_path_buf);
+        let prefix = format!("plahx_{}_", std::process::id());
+        let mut children = Children(Vec::new());
+        children.spawn(
+            "coordinator",
+            Command::new(&exe)
+                .args(["coordinator", "--listen", "127.0.0.1:0", "--ready-file"])
+                .arg(&ready)
+                .arg("--state-dir")
+                .arg(&state_dir)
+                .args(["--shm-prefix", &prefix]),
+        )?;
+        let addr = wait_for_file(&ready, &mut children, Duration::from_secs(30))?;
+        let url = format!("http://{addr}");
+        for i in 1..=workers {
+            let threads = threads.to_string();
+            children.spawn(
+                &format!("worker w{i}"),
+                Command::new(&exe).args([
+                    "worker",
+                    "--coordinator",
+                    &url,
+                    "--name",
+                    &format!("w{i}"),
+                    "--transport",
+                    transport,
+                    "--threads",
+                    &threads,
+                ]),
+            )?;
+        }
+        wait_for_workers(&url, workers, &mut children, Duration::from_secs(60))?;
+        Ok(LocalCluster {
+            children,
+            url,
+            _scratch: scratch,
+        })
+    }
+
+    /// Why the cluster is no longer whole (a daemon exited), if it is not.
+    pub fn exited(&mut self) -> Option<String> {
+        self.children.exited()
+    }
+
+    /// Stops the workers, then the coordinator (also done on drop).
+    pub fn stop(&mut self) {
+        self.children.stop();
+    }
+}
+
 fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
-    let scratch =
-        tempfile::tempdir().map_err(|e| format!("cannot create a temporary directory: {e}"))?;
-    let ready = scratch.path().join("coordinator.addr");
-    let state_dir = a
-        .state_dir
-        .clone()
-        .unwrap_or_else(|| scratch.path().join("state"));
-    let prefix = format!("plahx_{}_", std::process::id());
-    let mut children = Children(Vec::new());
-    children.spawn(
-        "coordinator",
-        Command::new(&exe)
-            .args(["coordinator", "--listen", "127.0.0.1:0", "--ready-file"])
-            .arg(&ready)
-            .arg("--state-dir")
-            .arg(&state_dir)
-            .args(["--shm-prefix", &prefix]),
-    )?;
-    let addr = wait_for_file(&ready, &mut children, Duration::from_secs(30))?;
-    let url = format!("http://{addr}");
-    for i in 1..=a.workers {
-        let threads = a.threads.to_string();
-        children.spawn(
-            &format!("worker w{i}"),
-            Command::new(&exe).args([
-                "worker",
-                "--coordinator",
-                &url,
-                "--name",
-                &format!("w{i}"),
-                "--transport",
-                &a.transport,
-                "--threads",
-                &threads,
-            ]),
-        )?;
-    }
-    wait_for_workers(&url, a.workers, &mut children, Duration::from_secs(60))?;
+    let mut cluster =
+        LocalCluster::start(a.workers, &a.transport, a.threads, a.state_dir.as_deref())?;
+    let url = cluster.url.clone();
     eprintln!(
         "cluster: coordinator at {url}, {} workers over {}",
         a.workers, a.transport
@@ -244,7 +282,7 @@ fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
         .args(["--cluster", &url])
         .status()
         .map_err(|e| format!("cannot run the command: {e}"))?;
-    children.stop();
+    cluster.stop();
     Ok(match status.code() {
         Some(0) => Exit::Success,
         Some(1) => Exit::Failure,

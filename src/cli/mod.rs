@@ -7,6 +7,8 @@ mod daemon;
 mod ground;
 mod peer;
 mod plan;
+mod report;
+mod sweep;
 mod validate;
 mod watch;
 
@@ -97,6 +99,11 @@ enum Command {
     Coordinator(daemon::CoordinatorArgs),
     /// Run a cluster worker (the generations of the islands the coordinator places here).
     Worker(daemon::WorkerArgs),
+    /// Run an experiment: a TOML spec's jobs (instances × planners × grid × seeds) on the
+    /// cluster, resumable, one JSON line per finished job in DIR/results.jsonl.
+    Sweep(Box<sweep::SweepArgs>),
+    /// Summarise a sweep directory: report.md, CSV tables, SVG and PNG figures.
+    Report(report::ReportArgs),
     /// Print a coordinator's events live.
     Watch(watch::WatchArgs),
     /// Show a coordinator's workers and jobs.
@@ -115,6 +122,8 @@ pub fn run(cli: Cli) -> Exit {
         Command::Cluster(a) => cluster::run(a),
         Command::Coordinator(a) => daemon::coordinator(a),
         Command::Worker(a) => daemon::worker(a),
+        Command::Sweep(a) => sweep::run(*a),
+        Command::Report(a) => report::run(a),
         Command::Watch(a) => watch::run(a),
         Command::Status(a) => watch::status(a),
         Command::TransportPeer(a) => peer::run(a),

@@ -162,6 +162,9 @@ pub fn run_whole(
     use plahx_core::planner::{plahx_and_validate, search_and_validate, Algorithm};
     use plahx_core::search::{Limits, SearchOptions};
     use std::time::Duration;
+    if crate::fast_downward::configuration(&spec.planner).is_some() {
+        return crate::fast_downward::run_job(&spec, &cancel);
+    }
     let started = Instant::now();
     let d = SourceFile::new(spec.domain_name.clone(), spec.domain_pddl.clone());
     let p = SourceFile::new(spec.problem_name.clone(), spec.problem_pddl.clone());

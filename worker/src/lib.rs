@@ -3,8 +3,10 @@
 //! pool), exactly as the in-process planner does; or runs a whole job when asked. It
 //! reconnects with backoff when the coordinator goes away.
 //!
-//! Modules: [`job`] (a job's islands on one thread).
+//! Modules: [`job`] (a job's islands on one thread), [`fast_downward`] (whole jobs of
+//! Fast Downward planners).
 
+pub mod fast_downward;
 pub mod job;
 
 use job::{JobCommand, JobOut};
@@ -322,12 +324,13 @@ fn run_whole(jobs: &mut BTreeMap<String, JobHandle>, r: v1::RunJob, out: &JobOut
     );
     let control = out.control.clone();
     std::thread::spawn(move || {
-        let started = plahx_core::plahx::process_cpu_seconds();
+        // With children: a Fast Downward job's time is in its reaped processes.
+        let started = fast_downward::cpu_seconds_with_children();
         let body = match job::run_whole(spec, threads, cancel) {
             Ok(report_json) => W::JobDone(v1::JobDone {
                 job_id: r.job_id,
                 report_json,
-                cpu_seconds: plahx_core::plahx::process_cpu_seconds() - started,
+                cpu_seconds: fast_downward::cpu_seconds_with_children() - started,
             }),
             Err(reason) => W::JobFailed(v1::JobFailed {
                 job_id: r.job_id,
