@@ -9,4 +9,5 @@ mod crosscheck;
 mod domains;
 mod mutex;
 mod plahx;
+mod sweep;
 mod transport;

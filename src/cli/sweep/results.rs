@@ -200,18 +200,24 @@ pub struct Writer {
 
 impl Writer {
     pub fn open(path: &Path) -> Result<Writer, String> {
-        // A torn last line from a killed run would glue onto the next one: end it first.
-        let torn = std::fs::read(path)
-            .ok()
-            .is_some_and(|b| !b.is_empty() && b.last() != Some(&b'\n'));
-        let mut file = std::fs::OpenOptions::new()
+        let err = |e: std::io::Error| format!("cannot open {}: {e}", path.display());
+        // A torn last line (a killed run) would glue onto the next one: cut it off; its job
+        // was not counted as finished and runs again.
+        if let Ok(bytes) = std::fs::read(path) {
+            if !bytes.is_empty() && bytes.last() != Some(&b'\n') {
+                let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .map_err(err)?;
+                f.set_len(keep as u64).map_err(err)?;
+            }
+        }
+        let file = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
             .open(path)
-            .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
-        if torn {
-            file.write_all(b"\n").map_err(|e| e.to_string())?;
-        }
+            .map_err(err)?;
         Ok(Writer {
             file,
             path: path.to_path_buf(),
