@@ -329,8 +329,10 @@ fn the_sweep_writes_tables_and_a_figure() {
         assert!((0.0..=1.0).contains(&rate));
         assert_eq!(c["solved"].as_f64().unwrap() / 3.0, rate);
     }
-    let svg = std::fs::read_to_string(out_dir.join("sweep.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("N_pop") && svg.contains("l_max"));
+    let svg = std::fs::read_to_string(out_dir.join("fig-population.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("N_pop"));
+    let svg = std::fs::read_to_string(out_dir.join("fig-max_subspace.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("l_max"));
     assert_eq!(
         std::fs::read_to_string(out_dir.join("sweep.jsonl"))
             .unwrap()

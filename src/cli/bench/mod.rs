@@ -8,7 +8,6 @@ mod generate;
 mod ground;
 mod import;
 mod planners;
-mod svg;
 mod sweep;
 
 use super::Exit;

@@ -1,27 +1,23 @@
 //! `plahx bench planners`: PLAHX beside our A* and GBFS and Fast Downward's `lama-first` and
 //! `astar(ff())`, on IPC instances and on the paper's four domains (issue 3's evidence).
 //!
-//! Our planners run in this process, one at a time, each timed by this thread's CPU clock from
-//! parsing to the validated plan ("cpu"), and separately for the search alone ("search"). Fast
-//! Downward runs through `../shared/tools/run-baselines`: "cpu" is its whole process tree
-//! (driver, translator, search), "search" its own "Search time" line. Ratios are per domain:
-//! the sum of a planner's times over the instances both it and lama-first solved, divided by
-//! lama-first's sum.
+//! It is a spec run by the sweep engine (`plahx sweep`; `experiments/planners.toml` is the
+//! same spec as a file): every planner is a job on a worker of a single-machine cluster
+//! (`--workers`, default 1 so runs do not compete for the cores), Fast Downward included
+//! (found as `plahx sweep` finds it). "cpu" is the worker's CPU seconds for the job, Fast
+//! Downward's whole process tree included; "search" the search alone (Fast Downward: its own
+//! "Search time" line). Every plan passed our validator on the worker and the coordinator.
+//! Ratios are per domain: the sum of a planner's times over the instances both it and
+//! lama-first solved, divided by lama-first's sum.
 
-use super::baselines::{run_baseline, shared_dir, thread_cpu_seconds};
+use super::baselines::shared_dir;
+use crate::cli::sweep::results::ResultLine;
+use crate::cli::sweep::spec::{GenerateSet, ProblemSet, Spec};
+use crate::cli::sweep::{run_spec, Options, SweepError, Target};
 use crate::cli::Exit;
 use clap::Args;
-use plahx_core::ground::ground;
-use plahx_core::heuristic::HeuristicKind;
-use plahx_core::pddl::load_task;
-use plahx_core::plahx::{PlahxConfig, PlanSource, RunLimits};
-use plahx_core::planner::{plahx_and_validate, search_and_validate, Algorithm, PlanReport, Status};
-use plahx_core::search::{Limits, SearchOptions};
-use plahx_domains::generate::{generate, write_benchmark, GenerateOptions};
-use plahx_domains::Domain;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 const DEFAULT_IPC: &str = "blocks/probBLOCKS-4-0,blocks/probBLOCKS-5-0,blocks/probBLOCKS-6-0,blocks/probBLOCKS-7-0,\
 blocks/probBLOCKS-8-0,blocks/probBLOCKS-9-0,gripper/prob01,gripper/prob02,gripper/prob03,gripper/prob04,\
@@ -52,16 +48,15 @@ pub struct PlannersArgs {
     /// One JSON object per instance, then one per domain summary.
     #[arg(long)]
     json: bool,
-    /// Keep the generated instances and Fast Downward's work here.
+    /// Keep the sweep here (results.jsonl: a rerun skips finished jobs; generated instances).
     #[arg(long, value_name = "DIR")]
     work_dir: Option<PathBuf>,
-}
-
-struct Instance {
-    group: String,
-    name: String,
-    domain: PathBuf,
-    problem: PathBuf,
+    /// Workers of the single-machine cluster (1: one job at a time, for clean timings).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    workers: usize,
+    /// Fast Downward's driver [default: as `plahx sweep` finds it].
+    #[arg(long, value_name = "PATH")]
+    fast_downward: Option<PathBuf>,
 }
 
 #[derive(Serialize, Clone, Debug, Default)]
@@ -100,8 +95,9 @@ struct Summary {
     from_population: Option<usize>,
 }
 
-fn instances(a: &PlannersArgs, shared: &Path, work: &Path) -> Result<Vec<Instance>, String> {
-    let mut out = Vec::new();
+/// The spec of these flags: IPC instances as problem sets, paper domains generated.
+fn spec(a: &PlannersArgs, shared: &Path) -> Result<Spec, String> {
+    let mut problems = Vec::new();
     if a.ipc != "none" {
         let fd_bench = shared.join("benchmarks/ipc/downward-benchmarks");
         let classical = shared.join("benchmarks/ipc/classical-domains/classical");
@@ -114,154 +110,59 @@ fn instances(a: &PlannersArgs, shared: &Path, work: &Path) -> Result<Vec<Instanc
             } else {
                 classical.join(folder)
             };
-            let inst = Instance {
-                group: format!("ipc/{folder}"),
-                name: item.to_string(),
-                domain: base.join("domain.pddl"),
-                problem: base.join(format!("{}.pddl", problem.trim_end_matches(".pddl"))),
-            };
-            for f in [&inst.domain, &inst.problem] {
+            let problem = base.join(format!("{}.pddl", problem.trim_end_matches(".pddl")));
+            for f in [&base.join("domain.pddl"), &problem] {
                 if !f.is_file() {
                     return Err(format!("instance `{item}`: no file {}", f.display()));
                 }
             }
-            out.push(inst);
+            problems.push(ProblemSet {
+                domain: base.join("domain.pddl"),
+                problems: problem.display().to_string(),
+                group: Some(format!("ipc/{folder}")),
+            });
         }
     }
-    if a.paper > 0 {
-        for domain in [
-            Domain::Blocks,
-            Domain::Hanoi,
-            Domain::Grippers,
-            Domain::Rearrangement,
-        ] {
-            let opts = GenerateOptions {
-                domain,
+    let generate = if a.paper > 0 {
+        ["blocks", "hanoi", "grippers", "rearrangement"]
+            .map(|d| GenerateSet {
+                domain: d.into(),
                 count: a.paper,
                 seed: a.seed,
-            };
-            let generated = generate(&opts, &|_| {})?;
-            let dir = work.join("paper").join(domain.name());
-            write_benchmark(&dir, domain, &generated)
-                .map_err(|e| format!("cannot write {}: {e}", dir.display()))?;
-            let index =
-                std::fs::read_to_string(dir.join("index.jsonl")).map_err(|e| e.to_string())?;
-            for line in index.lines() {
-                let v: serde_json::Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
-                out.push(Instance {
-                    group: format!("paper/{}", domain.name()),
-                    name: v["id"].as_str().unwrap_or("?").to_string(),
-                    domain: dir.join("domain.pddl"),
-                    problem: dir.join(v["problem"].as_str().unwrap_or("")),
-                });
-            }
-        }
-    }
-    Ok(out)
-}
-
-fn ours(planner: &str, inst: &Instance, a: &PlannersArgs) -> Run {
-    let mut run = Run {
-        planner: planner.into(),
-        ..Run::default()
-    };
-    let cpu0 = thread_cpu_seconds();
-    let started = Instant::now();
-    let lifted = match load_task(&inst.domain, &inst.problem) {
-        Ok((t, _)) => t,
-        Err(d) => {
-            run.status = format!("input error: {}", d.message);
-            return run;
-        }
-    };
-    let task = ground(&lifted);
-    let search0 = thread_cpu_seconds();
-    let time = Some(Duration::from_secs_f64(a.timeout));
-    let report: PlanReport = if planner == "plahx" {
-        let config = PlahxConfig {
-            seed: a.seed,
-            ..PlahxConfig::default()
-        };
-        match plahx_and_validate(
-            &lifted,
-            &task,
-            &config,
-            &RunLimits { time, cancel: None },
-            started,
-        ) {
-            Ok(r) => r,
-            Err(e) => {
-                run.status = format!("error: {e}");
-                return run;
-            }
-        }
+            })
+            .into()
     } else {
-        let algorithm = if planner == "gbfs" {
-            Algorithm::Gbfs
-        } else {
-            Algorithm::Astar
-        };
-        let options = SearchOptions {
-            limits: Limits {
-                time,
-                ..Limits::default()
-            },
-            preferred_operators: algorithm == Algorithm::Gbfs,
-            ..SearchOptions::default()
-        };
-        search_and_validate(
-            &lifted,
-            &task,
-            algorithm,
-            HeuristicKind::Ff,
-            &options,
-            started,
-        )
+        Vec::new()
     };
-    let end = thread_cpu_seconds();
-    run.status = format!("{:?}", report.status).to_lowercase();
-    run.expanded = Some(report.expanded);
-    if report.status == Status::Solved {
-        run.length = Some(report.length as u64);
-        run.valid = Some(true);
-        run.cpu_s = Some(end - cpu0);
-        run.search_s = Some(end - search0);
-    }
-    run.source = report
-        .plahx
-        .as_ref()
-        .and_then(|p| p.source.as_ref())
-        .map(|s| match s {
-            PlanSource::Population { .. } => "population".to_string(),
-            PlanSource::Fallback => "fallback".to_string(),
-            PlanSource::Polish => "polish".to_string(),
-        });
-    run
+    Ok(Spec {
+        title: Some("Planners side by side (bench planners)".into()),
+        problems,
+        generate,
+        planners: PLANNERS.map(String::from).into(),
+        seeds: vec![a.seed],
+        time_limit: a.timeout,
+        heuristic: "ff".into(),
+        spread: "never".into(),
+        ..Spec::default()
+    })
 }
 
-fn fd(planner: &str, inst: &Instance, shared: &Path, work: &Path, timeout: f64) -> Run {
-    let mut run = Run {
-        planner: planner.into(),
-        ..Run::default()
-    };
-    let dir = work
-        .join("fd")
-        .join(inst.group.replace('/', "_"))
-        .join(inst.name.replace('/', "_"));
-    match run_baseline(shared, planner, &inst.domain, &inst.problem, &dir, timeout) {
-        Ok(v) => {
-            run.status = v["status"].as_str().unwrap_or("?").to_string();
-            run.expanded = v["expanded"].as_u64();
-            run.valid = v["valid"].as_bool();
-            if run.status == "solved" {
-                run.length = v["plan_length"].as_u64();
-                run.cpu_s = v["cpu_s"].as_f64();
-                run.search_s = v["search_time_s"].as_f64();
-            }
-        }
-        Err(e) => run.status = format!("error: {e}"),
+fn to_run(l: &ResultLine) -> Run {
+    let solved = l.status == "solved";
+    Run {
+        planner: l.planner.clone(),
+        status: if l.status == "error" {
+            format!("error: {}", l.reason.as_deref().unwrap_or(""))
+        } else {
+            l.status.clone()
+        },
+        length: l.length.map(|x| x as u64),
+        cpu_s: if solved { l.cpu_seconds } else { None },
+        search_s: if solved { l.search_seconds } else { None },
+        expanded: Some(l.expansions),
+        valid: solved.then_some(true),
+        source: l.source.clone(),
     }
-    run
 }
 
 pub fn run(a: PlannersArgs) -> Exit {
@@ -275,41 +176,87 @@ pub fn run(a: PlannersArgs) -> Exit {
     if cfg!(debug_assertions) {
         eprintln!("warning: this is a debug build; build with --release for meaningful timings");
     }
-    let work = a.work_dir.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("plahx-planners-{}", std::process::id()))
-    });
-    let insts = match instances(&a, &shared, &work) {
-        Ok(v) => v,
+    let spec = match spec(&a, &shared) {
+        Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return Exit::InputError;
         }
     };
-    let mut rows = Vec::new();
-    for (k, inst) in insts.iter().enumerate() {
-        eprintln!("[{}/{}] {} {}", k + 1, insts.len(), inst.group, inst.name);
-        let runs: Vec<Run> = PLANNERS
-            .iter()
-            .map(|&p| {
-                if p.starts_with("fd-") {
-                    fd(p, inst, &shared, &work, a.timeout)
-                } else {
-                    ours(p, inst, &a)
-                }
-            })
-            .collect();
-        let row = Row {
-            group: inst.group.clone(),
-            instance: inst.name.clone(),
-            runs,
-        };
-        if a.json {
-            println!("{}", serde_json::to_string(&row).expect("rows serialise"));
-        }
-        rows.push(row);
-    }
+    let scratch = std::env::temp_dir().join(format!("plahx-planners-{}", std::process::id()));
+    let work = a.work_dir.clone().unwrap_or_else(|| scratch.clone());
+    let options = Options {
+        target: Target {
+            cluster: None,
+            token_file: None,
+            workers: Some(a.workers.max(1)),
+            transport: "shm".into(),
+            in_flight: Some(a.workers.max(1)),
+        },
+        fast_downward: a.fast_downward.clone(),
+        shard: None,
+        retry_failed: false,
+        list: false,
+        quiet: false,
+    };
+    let result = run_spec(&spec, Path::new("."), &work, &options);
+    let lines = crate::cli::sweep::results::read_all(&work);
     if a.work_dir.is_none() {
-        let _ = std::fs::remove_dir_all(&work);
+        let _ = std::fs::remove_dir_all(&scratch);
+    }
+    match result {
+        Ok(s) if s.interrupted => return Exit::Interrupted,
+        Ok(_) => {}
+        Err(SweepError::Input(e)) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+        Err(SweepError::Run(e)) => {
+            eprintln!("error: {e}");
+            return Exit::Failure;
+        }
+    }
+    let lines = match lines {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::Failure;
+        }
+    };
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for l in &lines {
+        let k = (l.group.clone(), l.instance.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let rows: Vec<Row> = keys
+        .into_iter()
+        .map(|(group, instance)| Row {
+            runs: PLANNERS
+                .iter()
+                .map(|p| {
+                    lines
+                        .iter()
+                        .find(|l| l.group == group && l.instance == instance && l.planner == *p)
+                        .map_or_else(
+                            || Run {
+                                planner: p.to_string(),
+                                status: "missing".into(),
+                                ..Run::default()
+                            },
+                            to_run,
+                        )
+                })
+                .collect(),
+            group,
+            instance,
+        })
+        .collect();
+    if a.json {
+        for row in &rows {
+            println!("{}", serde_json::to_string(row).expect("rows serialise"));
+        }
     }
     let summaries = summarise(&rows);
     if a.json {

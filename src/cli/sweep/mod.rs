@@ -55,6 +55,12 @@ pub struct SweepArgs {
     /// element of a Slurm job array.
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
+    /// Override the spec's `instances` (the first N of each set): a quick look at a big spec.
+    #[arg(long, value_name = "N")]
+    instances: Option<usize>,
+    /// Override the spec's seeds, e.g. `--seeds 0` (job ids stay those of the full spec).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    seeds: Option<Vec<u64>>,
     /// Run jobs recorded as failed (errors, internal errors) again.
     #[arg(long)]
     retry_failed: bool,
@@ -101,13 +107,19 @@ pub struct Summary {
 }
 
 pub fn run(a: SweepArgs) -> Exit {
-    let spec = match Spec::read(&a.spec) {
+    let mut spec = match Spec::read(&a.spec) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return Exit::InputError;
         }
     };
+    if let Some(n) = a.instances {
+        spec.instances = Some(n);
+    }
+    if let Some(seeds) = &a.seeds {
+        spec.seeds = seeds.clone();
+    }
     let shard = match a.shard.as_deref().map(parse_shard).transpose() {
         Ok(s) => s,
         Err(e) => {
@@ -194,6 +206,17 @@ pub fn run_spec(spec: &Spec, base: &Path, out: &Path, o: &Options) -> Result<Sum
     let started = Instant::now();
     std::fs::create_dir_all(out)
         .map_err(|e| SweepError::Run(format!("cannot create {}: {e}", out.display())))?;
+    spec.check("the spec")
+        .map_err(|e| SweepError::Input(e.to_string()))?;
+    if let (Some(title), false) = (&spec.title, out.join("spec.toml").exists()) {
+        // The report's title, for specs built in memory (the benches).
+        let mut t = toml::Table::new();
+        t.insert("title".into(), title.clone().into());
+        let _ = std::fs::write(
+            out.join("spec.toml"),
+            toml::to_string(&t).unwrap_or_default(),
+        );
+    }
     let instances =
         spec::instances(spec, base, &out.join("generated")).map_err(SweepError::Input)?;
     let mut jobs = spec::expand(spec, &instances);

@@ -31,6 +31,8 @@ pub struct ResultLine {
     pub expansions: u64,
     /// Wall seconds of the job where it ran (parsing to validated plan).
     pub seconds: f64,
+    /// Seconds of the search alone (grounding excluded; Fast Downward: its "Search time").
+    pub search_seconds: Option<f64>,
     /// CPU seconds of the worker process (and its children: Fast Downward) for the job.
     pub cpu_seconds: Option<f64>,
     /// Where the plan came from: population, fallback, polish (plahx), search (astar,
@@ -70,6 +72,7 @@ impl ResultLine {
         line.cost = solved.then(|| report["cost"].as_u64()).flatten();
         line.expansions = report["expanded"].as_u64().unwrap_or(0);
         line.seconds = report["total_seconds"].as_f64().unwrap_or(0.0);
+        line.search_seconds = report["search_seconds"].as_f64();
         line.ground_actions = u(&report["ground_actions"]).filter(|&a| a > 0);
         let cluster = &report["cluster"];
         line.worker = cluster["transport"]

@@ -149,7 +149,8 @@ impl Spec {
         Ok(spec)
     }
 
-    fn check(&self, path: &str) -> Result<(), SpecError> {
+    /// Checks planners, seeds, limits and every grid value; `path` names the spec in errors.
+    pub fn check(&self, path: &str) -> Result<(), SpecError> {
         let field = |field: &str, message: String| SpecError::Field {
             path: path.to_string(),
             field: field.to_string(),
