@@ -71,6 +71,10 @@ pub struct WorkerArgs {
     /// A name for logs and reports [default: the process id].
     #[arg(long, value_name = "NAME")]
     name: Option<String>,
+    /// Fast Downward's driver for fd-* jobs [default: $FAST_DOWNWARD, else the
+    /// up-fast-downward Python package].
+    #[arg(long, value_name = "PATH")]
+    fast_downward: Option<PathBuf>,
 }
 
 fn token(file: &Option<PathBuf>) -> Result<Option<String>, Exit> {
@@ -142,6 +146,14 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
 }
 
 pub fn worker(a: WorkerArgs) -> Exit {
+    if let Some(fd) = &a.fast_downward {
+        if !fd.is_file() {
+            eprintln!("error: --fast-downward {}: no such file", fd.display());
+            return Exit::InputError;
+        }
+        // Read by the job threads (plahx_worker::fast_downward::locate); set before any start.
+        std::env::set_var("FAST_DOWNWARD", fd);
+    }
     let token = match token(&a.token_file) {
         Ok(t) => t,
         Err(e) => return e,

@@ -6,6 +6,7 @@ mod cluster;
 mod common;
 mod corpus;
 mod crosscheck;
+mod deploy;
 mod domains;
 mod mutex;
 mod plahx;

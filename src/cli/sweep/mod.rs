@@ -304,7 +304,12 @@ pub fn run_spec(spec: &Spec, base: &Path, out: &Path, o: &Options) -> Result<Sum
             }
             // The state directory sits beside the results: a restarted coordinator there
             // returns journaled results of jobs it finished but this process never heard of.
-            let c = LocalCluster::start(n, &o.target.transport, 1, Some(&out.join("state")))
+            let state = out.join(match o.shard {
+                // Shards of a job array run side by side: one journal each.
+                Some((k, n)) => format!("state.{k}-of-{n}"),
+                None => "state".to_string(),
+            });
+            let c = LocalCluster::start(n, &o.target.transport, 1, Some(&state))
                 .map_err(SweepError::Run)?;
             say(format!(
                 "sweep: started a coordinator at {} with {n} workers",
