@@ -235,3 +235,27 @@ fn the_sbatch_scripts_are_valid_bash() {
         );
     }
 }
+
+/// The sbatch script on a real single-node Slurm (opt-in: it starts munged, slurmctld and
+/// slurmd as root; needs Debian's slurm-wlm and munge).
+#[test]
+fn the_sbatch_script_runs_a_sweep_on_a_local_slurm() {
+    if std::env::var_os("PLAHX_TEST_SLURM").is_none() {
+        return super::common::skip(
+            "set PLAHX_TEST_SLURM=1 to run the sweep on a local Slurm (root, slurm-wlm, munge)",
+        );
+    }
+    let out = std::process::Command::new(repo().join("deploy/slurm/local-slurm-test.sh"))
+        .arg(env!("CARGO_BIN_EXE_plahx"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    if out.status.code() == Some(3) {
+        return super::common::skip(text.trim());
+    }
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -61,6 +61,9 @@ pub struct SweepArgs {
     /// Override the spec's seeds, e.g. `--seeds 0` (job ids stay those of the full spec).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     seeds: Option<Vec<u64>>,
+    /// Override the spec's time_limit (seconds per job); the job ids change with it.
+    #[arg(long, value_name = "S")]
+    time_limit: Option<f64>,
     /// Run jobs recorded as failed (errors, internal errors) again.
     #[arg(long)]
     retry_failed: bool,
@@ -116,6 +119,9 @@ pub fn run(a: SweepArgs) -> Exit {
     };
     if let Some(n) = a.instances {
         spec.instances = Some(n);
+    }
+    if let Some(t) = a.time_limit {
+        spec.time_limit = t;
     }
     if let Some(seeds) = &a.seeds {
         spec.seeds = seeds.clone();
