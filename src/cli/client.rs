@@ -68,6 +68,18 @@ pub fn submit(
     spec: v1::JobSpec,
     cancel: Arc<AtomicBool>,
 ) -> Result<ClusterResult, ClusterError> {
+    submit_as(url, token, spec, String::new(), cancel)
+}
+
+/// [`submit`] under a caller's job id (sweeps): a job the coordinator's journal has finished
+/// returns its journaled result instead of running again.
+pub fn submit_as(
+    url: &str,
+    token: Option<String>,
+    spec: v1::JobSpec,
+    job_id: String,
+    cancel: Arc<AtomicBool>,
+) -> Result<ClusterResult, ClusterError> {
     runtime().block_on(async move {
         let mut client = jobs_client(url, token)
             .await
@@ -75,7 +87,7 @@ pub fn submit(
         let mut stream = client
             .submit(v1::SubmitRequest {
                 spec: Some(spec),
-                job_id: String::new(),
+                job_id,
                 detach: false,
             })
             .await

@@ -55,13 +55,16 @@ pub enum ReportError {
     Output(String),
 }
 
+/// A metric's key and its series, per metric.
+pub type MetricSeries = Vec<(String, Vec<Series>)>;
+
 /// The report's tables, as `--json` prints them.
 #[derive(serde::Serialize)]
 pub struct Report {
     pub jobs: usize,
     pub planners: Vec<stats::PlannerRow>,
     /// Grid parameter → metric → series.
-    pub parameters: Vec<(String, Vec<(String, Vec<Series>)>)>,
+    pub parameters: Vec<(String, MetricSeries)>,
 }
 
 /// Reads `dir`'s results and writes every file of the report.

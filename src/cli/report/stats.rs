@@ -269,7 +269,7 @@ mod tests {
 
     #[test]
     fn numbers_sort_before_words() {
-        let mut v = vec![
+        let mut v = [
             serde_json::json!("half"),
             serde_json::json!(11),
             serde_json::json!(5),

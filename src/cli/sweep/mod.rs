@@ -12,7 +12,7 @@ pub mod progress;
 pub mod results;
 pub mod spec;
 
-use super::client::{submit, ClusterError};
+use super::client::{submit_as, ClusterError};
 use super::cluster::LocalCluster;
 use super::Exit;
 use clap::Args;
@@ -360,7 +360,7 @@ pub fn run_spec(spec: &Spec, base: &Path, out: &Path, o: &Options) -> Result<Sum
             let inst = &instances[job.instance];
             let _ = tx.send(Event::Started);
             let spec = job_spec(&job, inst, time_limit, &heuristic, &spread);
-            let line = match submit(&url, token.clone(), spec, cancel.clone()) {
+            let line = match submit_as(&url, token.clone(), spec, job.id.clone(), cancel.clone()) {
                 Ok(r) => ResultLine::from_report(&job, inst, time_limit, &r.json),
                 Err(ClusterError::Input(e)) => {
                     ResultLine::from_error(&job, inst, time_limit, "input", e)

@@ -179,7 +179,7 @@ impl Spec {
         if self.seeds.is_empty() {
             return Err(field("seeds", "give at least one seed".into()));
         }
-        if !(self.time_limit > 0.0) {
+        if self.time_limit.is_nan() || self.time_limit <= 0.0 {
             return Err(field("time_limit", "must be a positive number".into()));
         }
         if !["auto", "always", "never"].contains(&self.spread.as_str()) {
