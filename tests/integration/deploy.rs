@@ -200,7 +200,11 @@ fn words(line: &str, file: &str) -> Vec<String> {
 fn every_command_line_in_the_scripts_and_units_parses() {
     let mut seen = Vec::new();
     for dir in ["deploy/slurm", "deploy/systemd"] {
-        for f in files(&repo().join(dir)) {
+        // The launch files themselves (not helpers such as local-slurm-test.sh).
+        for f in files(&repo().join(dir)).into_iter().filter(|f| {
+            f.extension()
+                .is_some_and(|e| e == "sbatch" || e == "service")
+        }) {
             let text = std::fs::read_to_string(&f).unwrap();
             let lines = plahx_lines(&text);
             assert!(!lines.is_empty(), "{} runs no plahx command", f.display());
