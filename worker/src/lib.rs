@@ -4,8 +4,10 @@
 //! reconnects with backoff when the coordinator goes away.
 //!
 //! Modules: [`job`] (a job's islands on one thread), [`shm`] (the shared-memory data path
-//! and the merge of both inbound channels).
+//! and the merge of both inbound channels), [`fast_downward`] (whole jobs of Fast Downward
+//! planners).
 
+pub mod fast_downward;
 pub mod job;
 pub mod shm;
 
@@ -440,12 +442,13 @@ fn run_whole(jobs: &mut BTreeMap<String, JobHandle>, r: v1::RunJob, out: &JobOut
     );
     let control = out.control.clone();
     std::thread::spawn(move || {
-        let started = plahx_core::plahx::process_cpu_seconds();
+        // With children: a Fast Downward job's time is in its reaped processes.
+        let started = fast_downward::cpu_seconds_with_children();
         let body = match job::run_whole(spec, threads, cancel) {
             Ok(report_json) => W::JobDone(v1::JobDone {
                 job_id: r.job_id,
                 report_json,
-                cpu_seconds: plahx_core::plahx::process_cpu_seconds() - started,
+                cpu_seconds: fast_downward::cpu_seconds_with_children() - started,
             }),
             Err(reason) => W::JobFailed(v1::JobFailed {
                 job_id: r.job_id,
