@@ -152,8 +152,38 @@ impl<'t> LmCut<'t> {
     }
 }
 
-impl Heuristic for LmCut<'_> {
-    fn evaluate(&mut self, state: &PackedState) -> Option<u32> {
+impl LmCut<'_> {
+    /// The disjunctive action landmarks LM-cut finds for `state`, one cut per round, each as
+    /// ascending local action indices (the goal action excluded): every plan from `state`
+    /// contains at least one action of each cut. `None` for a dead end.
+    ///
+    /// ```
+    /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
+    /// use plahx_core::heuristic::LmCut;
+    /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p) (q) (r)) (:action a :parameters () :precondition (p) :effect (q)) (:action b :parameters () :precondition (q) :effect (r)))");
+    /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (r)))");
+    /// let g = ground(&parse_task(&d, &p).unwrap().0);
+    /// let view = SearchTask::new(&g);
+    /// let cuts = LmCut::new(&view).landmarks(&view.initial_state()).unwrap();
+    /// assert_eq!(cuts.len(), 2); // {b}, then {a}
+    /// ```
+    pub fn landmarks(&mut self, state: &PackedState) -> Option<Vec<Vec<u32>>> {
+        let goal_op = self.base_cost.len() - 1;
+        let mut cuts = Vec::new();
+        self.cut_rounds(state, |cut| {
+            cuts.push(
+                cut.iter()
+                    .filter(|&&op| op != goal_op)
+                    .map(|&op| op as u32)
+                    .collect(),
+            )
+        })?;
+        Some(cuts)
+    }
+
+    /// Runs LM-cut's rounds on `state`, handing each cut to `on_cut`; the heuristic value, or
+    /// `None` for a dead end.
+    fn cut_rounds(&mut self, state: &PackedState, mut on_cut: impl FnMut(&[usize])) -> Option<u32> {
         self.cost.copy_from_slice(&self.base_cost);
         let mut h: u32 = 0;
         loop {
@@ -223,10 +253,17 @@ impl Heuristic for LmCut<'_> {
                 return Some(h);
             }
             h = h.saturating_add(m);
+            on_cut(&cut);
             for op in cut {
                 self.cost[op] -= m;
             }
         }
+    }
+}
+
+impl Heuristic for LmCut<'_> {
+    fn evaluate(&mut self, state: &PackedState) -> Option<u32> {
+        self.cut_rounds(state, |_| {})
     }
 
     fn is_admissible(&self) -> bool {

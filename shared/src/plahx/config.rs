@@ -1,6 +1,9 @@
 //! Parameters of the PLAHX planner: the paper's Table 5 plus the choices this implementation
-//! adds (islands, budgets, ablation switches). Every field is a key of the TOML config file
-//! (`plahx plan --config FILE`) and has the paper's value as its default.
+//! adds (islands, budgets, guidance, ablation switches). Every field is a key of the TOML config
+//! file (`plahx plan --config FILE`). Table 5's parameters default to the paper's values; the
+//! additions default to what DESIGN.md measured best at scale. `paper = true` (`plahx plan
+//! --paper`) starts from [`PlahxConfig::paper`] instead: every addition that changes what the
+//! method does is off, and later keys still override.
 //!
 //! ```toml
 //! population = 20          # N_pop
@@ -28,6 +31,14 @@
 //! polish_expansions = 100000
 //! local_expansions = 10000
 //! population_expansions = 200000
+//! seeding = "guided"       # or "random" (the paper): genomes from s_I's relaxed plan and landmarks
+//! guided_share = 0.5       # the share of guided genomes in every island
+//! variation = "directed"   # or "paper": failed members grow, solved ones recombine plans
+//! local_search = "anytime" # or "astar" (the paper): GBFS first, A* under f_global once a plan exists
+//! effort = "scaled"        # or "fixed": budgets follow |A| and hFF(s_I)
+//! stall_generations = 3    # stop after this many generations without a cheaper plan, 0 = off
+//! fallback_search = "gbfs" # or "astar"
+//! paper = false            # true: start from the paper's configuration (see above)
 //! ```
 
 use super::error::PlahxError;
@@ -112,6 +123,66 @@ pub enum BoundSharing {
     Immediate,
 }
 
+/// How the initial genomes are drawn (see `seeding.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Seeding {
+    /// The paper: lengths uniform in [3, l_max], actions uniform without replacement.
+    Random,
+    /// A share (`guided_share`) of each island starts from the relaxed plan of s_I and from
+    /// one action per LM-cut landmark of s_I; the rest as `random`.
+    #[default]
+    Guided,
+}
+
+/// How offspring are made (see `growth.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Variation {
+    /// The paper's union, compatibility-guided sampling and uniform-ω mutation for everyone.
+    Paper,
+    /// A member whose search failed grows by the actions the relaxed plan of its search's
+    /// closest state needs; a member that found a plan keeps that plan's actions and
+    /// recombines them with another plan-holder's (union, then the paper's sampling down to
+    /// l_max and its mutation). Everyone else as `paper`.
+    #[default]
+    Directed,
+}
+
+/// The search inside a subspace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum LocalSearch {
+    /// The paper: A* + hFF under f_global.
+    Astar,
+    /// Lazy GBFS + hFF with preferred operators while no plan exists (f_global = ∞), A* + hFF
+    /// under f_global once one does.
+    #[default]
+    Anytime,
+}
+
+/// Where the expansion budgets come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Effort {
+    /// `local_expansions` and `population_expansions` as given.
+    Fixed,
+    /// Both follow the task: see `effort.rs`; the given values are the floors.
+    #[default]
+    Scaled,
+}
+
+/// The full-space search of the fallback.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum FallbackSearch {
+    /// A* + hFF.
+    Astar,
+    /// Lazy GBFS + hFF with preferred operators (finds plans on much larger tasks).
+    #[default]
+    Gbfs,
+}
+
 /// The planner's configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -171,6 +242,25 @@ pub struct PlahxConfig {
     /// generations only, which on tasks larger than its own lets one generation cost more
     /// than a full search. 0 = unlimited.
     pub population_expansions: u64,
+    /// How the initial genomes are drawn.
+    pub seeding: Seeding,
+    /// The share of each island's initial genomes that `seeding = "guided"` guides.
+    pub guided_share: f64,
+    /// How offspring are made.
+    pub variation: Variation,
+    /// The search inside a subspace.
+    pub local_search: LocalSearch,
+    /// Where the expansion budgets come from.
+    pub effort: Effort,
+    /// Once a plan exists, stop after this many generations in a row that found no cheaper
+    /// one (0 = never: the paper's N_stop and M decide).
+    pub stall_generations: usize,
+    /// The search the fallback runs.
+    pub fallback_search: FallbackSearch,
+    /// Whether this configuration started from [`PlahxConfig::paper`] (the TOML key
+    /// `paper = true` makes the other keys override the paper's configuration instead of the
+    /// default one).
+    pub paper: bool,
 }
 
 impl Default for PlahxConfig {
@@ -201,11 +291,46 @@ impl Default for PlahxConfig {
             polish_expansions: 100_000,
             local_expansions: 10_000,
             population_expansions: 200_000,
+            seeding: Seeding::Guided,
+            guided_share: 0.5,
+            variation: Variation::Directed,
+            local_search: LocalSearch::Anytime,
+            effort: Effort::Scaled,
+            stall_generations: 3,
+            fallback_search: FallbackSearch::Gbfs,
+            paper: false,
         }
     }
 }
 
 impl PlahxConfig {
+    /// The pure method: Table 5's values, no fallback, no polishing, and none of the
+    /// guidance this implementation adds (random seeding, the paper's variation, A* in every
+    /// subspace, fixed budgets, no stall stop). What stays is what DESIGN.md lists as the
+    /// reading of the paper's concurrency (lockstep bound, memo) and the effort caps that
+    /// keep a hopeless run finite; `stop_at_optimum` never changes the returned plan.
+    ///
+    /// ```
+    /// use plahx_core::plahx::{PlahxConfig, Seeding};
+    /// let p = PlahxConfig::paper();
+    /// assert!(p.paper && !p.fallback && p.polish_expansions == 0);
+    /// assert_eq!((p.population, p.stop_after, p.seeding), (20, 2, Seeding::Random));
+    /// ```
+    pub fn paper() -> PlahxConfig {
+        PlahxConfig {
+            fallback: false,
+            polish_expansions: 0,
+            seeding: Seeding::Random,
+            variation: Variation::Paper,
+            local_search: LocalSearch::Astar,
+            effort: Effort::Fixed,
+            stall_generations: 0,
+            fallback_search: FallbackSearch::Astar,
+            paper: true,
+            ..PlahxConfig::default()
+        }
+    }
+
     /// p_mut at generation m (1-based).
     ///
     /// ```
@@ -233,8 +358,42 @@ impl PlahxConfig {
     /// assert!(PlahxConfig::from_toml("populaton = 6").unwrap_err().to_string().contains("populaton"));
     /// ```
     pub fn from_toml(text: &str) -> Result<PlahxConfig, PlahxError> {
-        let c: PlahxConfig =
-            toml::from_str(text).map_err(|e| PlahxError::ConfigSyntax(e.to_string()))?;
+        Self::from_toml_over(text, None)
+    }
+
+    /// As [`from_toml`](Self::from_toml), but keys the text does not set come from `base`
+    /// (or, when `base` is `None`, from the paper's configuration if the text says
+    /// `paper = true`, else from the default). `plahx plan --paper --config FILE` uses this.
+    ///
+    /// ```
+    /// use plahx_core::plahx::{PlahxConfig, Seeding};
+    /// let c = PlahxConfig::from_toml("paper = true\npopulation = 6\n").unwrap();
+    /// assert_eq!((c.population, c.seeding, c.fallback), (6, Seeding::Random, false));
+    /// let d = PlahxConfig::from_toml_over("fallback = true", Some(PlahxConfig::paper())).unwrap();
+    /// assert!(d.fallback && d.paper && d.seeding == Seeding::Random);
+    /// ```
+    pub fn from_toml_over(text: &str, base: Option<PlahxConfig>) -> Result<PlahxConfig, PlahxError> {
+        let syntax = |e: toml::de::Error| PlahxError::ConfigSyntax(e.to_string());
+        // The first read reports errors with their line and column.
+        let plain: PlahxConfig = toml::from_str(text).map_err(syntax)?;
+        let base = match base {
+            Some(b) => Some(b),
+            None if plain.paper => Some(PlahxConfig::paper()),
+            None => None,
+        };
+        let c = match base {
+            None => plain,
+            Some(base) => {
+                let keys: toml::Table = toml::from_str(text).map_err(syntax)?;
+                let toml::Value::Table(mut merged) = toml::Value::try_from(&base)
+                    .map_err(|e| PlahxError::ConfigSyntax(e.to_string()))?
+                else {
+                    unreachable!("a struct serialises as a table")
+                };
+                merged.extend(keys);
+                toml::Value::Table(merged).try_into().map_err(syntax)?
+            }
+        };
         c.check()?;
         Ok(c)
     }
@@ -268,6 +427,9 @@ impl PlahxConfig {
         }
         if self.rho0.is_nan() || self.rho0 < 0.0 {
             return bad("rho0", "must not be negative");
+        }
+        if !(0.0..=1.0).contains(&self.guided_share) {
+            return bad("guided_share", "must be within [0, 1]");
         }
         if let SubspaceLimit::Fixed(n) = self.max_subspace {
             if n < 1 {

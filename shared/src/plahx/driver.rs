@@ -8,9 +8,11 @@
 //! its cost recomputed, before it enters the archive.
 
 use super::archipelago::{Archipelago, LocalArchipelago};
-use super::config::PlahxConfig;
+use super::config::{FallbackSearch, PlahxConfig};
+use super::effort::Budgets;
 use super::error::PlahxError;
-use super::island::IslandContext;
+use super::guidance::Guidance;
+use super::island::{needs_guidance, IslandContext};
 use super::migration::Router;
 use super::report::{
     process_cpu_seconds, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits, StopReason,
@@ -18,7 +20,9 @@ use super::report::{
 use super::signal::{GenerationStats, GenerationStep, IslandId, IslandReport, OutputSignal};
 use crate::ground::GroundTask;
 use crate::heuristic::{FfHeuristic, Heuristic, LmCut};
-use crate::search::{astar, Limits, Outcome, SearchOptions, SearchResult, SearchTask, SharedBound};
+use crate::search::{
+    astar, gbfs, Limits, Outcome, SearchOptions, SearchResult, SearchTask, SharedBound,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -41,9 +45,11 @@ pub fn run(
 ) -> Result<PlahxReport, PlahxError> {
     config.check()?;
     let cancel = limits.cancel.clone().unwrap_or_default();
-    let ctx = IslandContext::new(task, config).with_cancel(cancel);
+    let driver = Driver::new(task, config, limits);
+    let ctx = IslandContext::with_guidance(task, config, driver.guidance().clone())
+        .with_cancel(cancel);
     let mut islands = LocalArchipelago::new(&ctx)?;
-    Driver::new(task, config, limits).run(&mut islands)
+    driver.run(&mut islands)
 }
 
 /// Watches a run as it happens (progress lines, the cluster's events and journal).
@@ -66,6 +72,10 @@ pub struct Driver<'t> {
     router: Router,
     /// LM-cut of s_I over all actions: no plan is cheaper.
     lower_bound: Option<u32>,
+    guidance: Guidance,
+    budgets: Budgets,
+    /// The last generation that lowered f_global (for `stall_generations`).
+    last_improvement: u32,
     report: PlahxReport,
     totals: GenerationStats,
 }
@@ -75,12 +85,20 @@ impl<'t> Driver<'t> {
         let started = Instant::now();
         let l_max = config.max_subspace.resolve(task.actions.len());
         let space = super::genome::ActionSpace::new(task, l_max);
-        let lower_bound = if config.stop_at_optimum && task.unsolvable.is_none() {
+        let guidance = if needs_guidance(config) {
+            Guidance::new(task)
+        } else {
+            Guidance::default()
+        };
+        let lower_bound = if !config.stop_at_optimum || task.unsolvable.is_some() {
+            None
+        } else if needs_guidance(config) {
+            guidance.lmcut
+        } else {
             let view = SearchTask::new(task);
             LmCut::new(&view).evaluate(&view.initial_state())
-        } else {
-            None
         };
+        let budgets = Budgets::new(config, &guidance);
         Driver {
             observer: None,
             task,
@@ -95,9 +113,23 @@ impl<'t> Driver<'t> {
                 config.islands as u32,
             ),
             lower_bound,
+            guidance,
+            budgets,
+            last_improvement: 0,
             report: PlahxReport::empty(task, config, &space, lower_bound),
             totals: GenerationStats::default(),
         }
+    }
+
+    /// The relaxed plan and landmarks of s_I (empty unless the configuration uses them);
+    /// in-process islands share the driver's copy.
+    pub fn guidance(&self) -> &Guidance {
+        &self.guidance
+    }
+
+    /// The run's expansion budgets.
+    pub fn budgets(&self) -> Budgets {
+        self.budgets
     }
 
     /// Reports generations and archived plans to `observer` as they happen.
@@ -178,9 +210,13 @@ impl<'t> Driver<'t> {
         if let Some(stop) = self.interrupted() {
             return Some(stop);
         }
-        let budget = self.config.population_expansions;
+        let budget = self.budgets.population;
         if budget > 0 && self.totals.expanded >= budget {
             return Some(StopReason::Effort);
+        }
+        let stall = self.config.stall_generations as u32;
+        if stall > 0 && best < u32::MAX && self.report.generations as u32 >= self.last_improvement + stall {
+            return Some(StopReason::Stalled);
         }
         None
     }
@@ -274,6 +310,7 @@ impl<'t> Driver<'t> {
         }
         let seconds = self.started.elapsed().as_secs_f64();
         if cost < self.bound() {
+            self.last_improvement = generation;
             self.report.f_global.push(BoundPoint {
                 seconds,
                 generation,
@@ -320,7 +357,7 @@ impl<'t> Driver<'t> {
     fn fall_back(&mut self) {
         let may = matches!(
             self.report.stop_reason,
-            StopReason::Generations | StopReason::Effort
+            StopReason::Generations | StopReason::Effort | StopReason::Stalled
         );
         if !(self.report.archive.is_empty()
             && self.config.fallback
@@ -330,7 +367,8 @@ impl<'t> Driver<'t> {
             return;
         }
         self.report.fallback_used = true;
-        let r = self.full_search(None, None, PlanSource::Fallback);
+        let greedy = self.config.fallback_search == FallbackSearch::Gbfs;
+        let r = self.full_search(None, None, greedy, PlanSource::Fallback);
         self.report.fallback_expansions = r.stats.expanded;
         match r.outcome {
             Outcome::Limit(_) => self.report.stop_reason = StopReason::TimeLimit,
@@ -347,14 +385,18 @@ impl<'t> Driver<'t> {
         let proven = self.lower_bound.is_some_and(|lb| best <= lb);
         let polishable = matches!(
             self.report.stop_reason,
-            StopReason::ArchiveFull | StopReason::Generations | StopReason::Effort
+            StopReason::ArchiveFull
+                | StopReason::Generations
+                | StopReason::Effort
+                | StopReason::Stalled
         ) && !self.report.fallback_used;
-        if best == u32::MAX || proven || !polishable || self.config.polish_expansions == 0 {
+        if best == u32::MAX || proven || !polishable || self.budgets.polish == 0 {
             return;
         }
         let r = self.full_search(
             Some(best),
-            Some(self.config.polish_expansions),
+            Some(self.budgets.polish),
+            false,
             PlanSource::Polish,
         );
         self.report.polish_expansions = r.stats.expanded;
@@ -363,12 +405,14 @@ impl<'t> Driver<'t> {
         }
     }
 
-    /// A* + hFF over every action under an optional cost bound and expansion budget; a plan
-    /// found is archived with `source`.
+    /// A* + hFF (or lazy GBFS + hFF with preferred operators when `greedy`) over every
+    /// action under an optional cost bound and expansion budget; a plan found is archived
+    /// with `source`.
     fn full_search(
         &mut self,
         bound: Option<u32>,
         expansions: Option<u64>,
+        greedy: bool,
         source: PlanSource,
     ) -> SearchResult {
         let view = SearchTask::new(self.task);
@@ -383,9 +427,14 @@ impl<'t> Driver<'t> {
             },
             bound: bound.map(SharedBound::new),
             cancel: Some(self.cancel.clone()),
+            preferred_operators: greedy,
             ..SearchOptions::default()
         };
-        let r = astar(&view, &mut h, &options);
+        let r = if greedy {
+            gbfs(&view, &mut h, &options)
+        } else {
+            astar(&view, &mut h, &options)
+        };
         self.report.generated += r.stats.generated;
         self.report.evaluated += r.stats.evaluated;
         if let Outcome::Solved { plan, cost } = &r.outcome {

@@ -126,6 +126,59 @@ impl ActionSpace {
             .map(|&a| weights.omega(a, in_c, union.len()))
             .collect();
         let mut child = weighted_sample(&union, &omega, k, rng);
+        self.mutate(&mut child, &union, weights, p_mut, rng, scratch);
+        child
+    }
+
+    /// Plan recombination (directed variation): the union of two plan-holders' genomes, so
+    /// that the subspace holds both plans; over max_len, max_len of its actions are sampled
+    /// ∝ ω as in [`offspring`](Self::offspring). Then the paper's mutation.
+    pub fn recombine(
+        &self,
+        x_i: &[u32],
+        x_j: &[u32],
+        weights: &ConflictRecorder,
+        p_mut: f64,
+        rng: &mut impl Rng,
+        scratch: &mut Vec<bool>,
+    ) -> Vec<u32> {
+        let mut union: Vec<u32> = x_i.to_vec();
+        for &a in x_j {
+            if !x_i.contains(&a) {
+                union.push(a);
+            }
+        }
+        scratch.clear();
+        scratch.resize(self.actions, false);
+        for &a in &union {
+            scratch[a as usize] = true;
+        }
+        let mut child = if union.len() <= self.max_len {
+            union.clone()
+        } else {
+            let omega: Vec<f64> = union
+                .iter()
+                .map(|&a| weights.omega(a, |b| scratch[b as usize], union.len()))
+                .collect();
+            weighted_sample(&union, &omega, self.max_len, rng)
+        };
+        self.mutate(&mut child, &union, weights, p_mut, rng, scratch);
+        child
+    }
+
+    /// Step 3 of the variation: with probability `p_mut`, one action of A ∖ C drawn ∝ ω is
+    /// appended to `child`; at l_max it replaces the child's least compatible action instead.
+    /// `scratch` marks C = `union` on entry.
+    fn mutate(
+        &self,
+        child: &mut Vec<u32>,
+        union: &[u32],
+        weights: &ConflictRecorder,
+        p_mut: f64,
+        rng: &mut impl Rng,
+        scratch: &[bool],
+    ) {
+        let in_c = |a: u32| scratch[a as usize];
         if rng.gen_bool(p_mut.clamp(0.0, 1.0)) {
             let outside: Vec<u32> = self.pool.iter().copied().filter(|&a| !in_c(a)).collect();
             if !outside.is_empty() {
@@ -139,7 +192,7 @@ impl ActionSpace {
                 } else if !child.is_empty() {
                     let child_set: Vec<bool> = {
                         let mut v = vec![false; self.actions];
-                        for &a in &child {
+                        for &a in child.iter() {
                             v[a as usize] = true;
                         }
                         v
@@ -157,7 +210,6 @@ impl ActionSpace {
                 }
             }
         }
-        child
     }
 }
 

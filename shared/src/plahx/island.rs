@@ -9,17 +9,22 @@
 //!    already answers it;
 //! 3. report plans, apply and report this generation's conflicts, and send emigrants;
 //! 4. replace each member by its offspring (pairwise union, compatibility-guided sampling,
-//!    mutation).
+//!    mutation; with `variation = "directed"`, failed members grow by their wanted actions
+//!    and plan-holders recombine their plans, see `growth.rs`).
 //!
 //! Step 2 may run on several threads; nothing it reads is written during the generation, so
 //! the island's state after `evolve` depends only on its state before and its inputs. An
 //! island serialises whole ([`Island::snapshot`]), so a checkpoint can be moved to another
 //! process and continued there with the same result.
 
-use super::config::{BoundSharing, ConflictMode, PlahxConfig};
+use super::config::{BoundSharing, ConflictMode, PlahxConfig, Seeding, Variation};
 use super::conflicts::{ConflictEvent, ConflictRecorder};
+use super::effort::Budgets;
 use super::error::PlahxError;
 use super::genome::ActionSpace;
+use super::growth::{grown, plan_genome};
+use super::guidance::Guidance;
+use super::seeding::{initial_genome, seed_kind};
 use super::local::{local_search, Fitness, LocalLimits, LocalResult};
 use super::memo::{subspace_key, Memo, MemoEntry};
 use super::migration::{fair_replace, select_best};
@@ -43,6 +48,10 @@ use std::time::Instant;
 pub struct Member {
     pub genome: Vec<u32>,
     pub fitness: Fitness,
+    /// Actions the member's last failed search was missing (directed variation adds them to
+    /// its offspring); empty otherwise.
+    #[serde(default)]
+    pub wanted: Vec<u32>,
 }
 
 /// What every island of a run shares, read-only: the task, the action space, the parameters,
@@ -58,11 +67,29 @@ pub struct IslandContext<'t> {
     pub live_bound: SharedBound,
     /// Evaluate members on the current rayon pool.
     pub parallel: bool,
+    /// The relaxed plan and landmarks of s_I (empty unless seeding or effort need them).
+    pub guidance: Guidance,
+    /// The expansion budgets of the run.
+    pub budgets: Budgets,
 }
 
 impl<'t> IslandContext<'t> {
     /// The context of a run of `config` on `task`.
     pub fn new(task: &'t GroundTask, config: &PlahxConfig) -> IslandContext<'t> {
+        let guidance = if needs_guidance(config) {
+            Guidance::new(task)
+        } else {
+            Guidance::default()
+        };
+        IslandContext::with_guidance(task, config, guidance)
+    }
+
+    /// The context of a run whose guidance was already computed (by the driver's process).
+    pub fn with_guidance(
+        task: &'t GroundTask,
+        config: &PlahxConfig,
+        guidance: Guidance,
+    ) -> IslandContext<'t> {
         let l_max = config.max_subspace.resolve(task.actions.len());
         IslandContext {
             task,
@@ -71,6 +98,8 @@ impl<'t> IslandContext<'t> {
             cancel: Arc::new(AtomicBool::new(false)),
             live_bound: SharedBound::unbounded(),
             parallel: config.threads > 1,
+            budgets: Budgets::new(config, &guidance),
+            guidance,
         }
     }
 
@@ -78,6 +107,11 @@ impl<'t> IslandContext<'t> {
         self.cancel = cancel;
         self
     }
+}
+
+/// Whether a run of `config` uses [`Guidance`] (guided seeding or scaled budgets).
+pub fn needs_guidance(config: &PlahxConfig) -> bool {
+    config.seeding == Seeding::Guided || config.effort == super::config::Effort::Scaled
 }
 
 /// A sub-population and everything it remembers.
@@ -137,9 +171,15 @@ impl Island {
             ctx.config.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(id as u64 + 1)),
         );
         let members = (0..size)
-            .map(|_| Member {
-                genome: ctx.space.random_genome(&mut rng),
+            .map(|k| Member {
+                genome: initial_genome(
+                    seed_kind(&ctx.config, k, size),
+                    &ctx.space,
+                    &ctx.guidance,
+                    &mut rng,
+                ),
                 fitness: Fitness::UNKNOWN,
+                wanted: Vec::new(),
             })
             .collect();
         Island {
@@ -194,8 +234,21 @@ impl Island {
         let (verdicts, searches) = self.evaluate(ctx, step, deadline);
         let mut stats = GenerationStats::default();
         let mut outputs = Vec::new();
+        let directed = ctx.config.variation == Variation::Directed;
         for (i, verdict) in verdicts.iter().enumerate() {
             let genome_len = self.members[i].genome.len() as u32;
+            let (wanted, plan) = match *verdict {
+                Verdict::Searched(j) | Verdict::Duplicate(j) => {
+                    (searches[j].wanted.clone(), searches[j].plan.as_ref())
+                }
+                Verdict::Memo(_) if directed => (self.memo_wanted(&ctx.space, i), None),
+                Verdict::Memo(_) => (Vec::new(), None),
+                Verdict::Skipped => (Vec::new(), None),
+            };
+            self.members[i].wanted = wanted;
+            if let (true, Some((plan, _))) = (directed, plan) {
+                self.members[i].genome = plan_genome(&ctx.space, plan, &self.members[i].genome);
+            }
             self.members[i].fitness = match *verdict {
                 Verdict::Searched(j) => {
                     let r = &searches[j];
@@ -331,10 +384,12 @@ impl Island {
                 }
             };
             let limits = LocalLimits {
-                expansions: ctx.config.local_expansions,
+                expansions: ctx.budgets.local,
                 time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
                 cancel: ctx.cancel.clone(),
                 observe_conflicts: ctx.config.conflicts == ConflictMode::Search,
+                algorithm: ctx.config.local_search,
+                grow: ctx.config.variation == Variation::Directed,
             };
             Some(local_search(ctx.task, subspace, bound, &limits))
         };
@@ -362,6 +417,7 @@ impl Island {
                     MemoEntry {
                         bound: step.bound,
                         fitness: r.fitness,
+                        wanted: r.wanted.clone(),
                     },
                 );
             }
@@ -377,36 +433,81 @@ impl Island {
         (verdicts, searches)
     }
 
-    /// The global search: each member is replaced by its offspring with a random partner.
+    /// The wanted actions the memo remembers for member `i`'s subspace.
+    fn memo_wanted(&self, space: &ActionSpace, i: usize) -> Vec<u32> {
+        let key = subspace_key(&space.subspace(&self.members[i].genome));
+        self.memo.wanted(key).to_vec()
+    }
+
+    /// The global search: each member is replaced by its offspring with a random partner
+    /// (the paper), or by directed variation (see `growth.rs`).
     fn vary(&mut self, ctx: &IslandContext, m: usize) {
         let p_mut = ctx.config.mutation_probability(m);
         let n = self.members.len();
+        let directed = ctx.config.variation == Variation::Directed;
+        let solved: Vec<usize> = (0..n)
+            .filter(|&i| !self.members[i].fitness.unsolved)
+            .collect();
         let offspring: Vec<Member> = (0..n)
             .map(|i| {
-                let j = if n > 1 {
-                    let j = self.rng.gen_range(0..n - 1);
-                    if j >= i {
-                        j + 1
-                    } else {
-                        j
-                    }
+                let me = &self.members[i];
+                let holds_plan = !me.fitness.unsolved;
+                if directed && !holds_plan && !me.wanted.is_empty() {
+                    return Member {
+                        genome: grown(&ctx.space, &me.genome, &me.wanted),
+                        fitness: me.fitness,
+                        wanted: Vec::new(),
+                    };
+                }
+                let j = if directed && holds_plan && solved.len() > 1 {
+                    // Another plan-holder, uniformly (`solved` is ascending and holds i).
+                    let at = solved.binary_search(&i).expect("i holds a plan");
+                    let k = self.rng.gen_range(0..solved.len() - 1);
+                    solved[if k >= at { k + 1 } else { k }]
                 } else {
-                    i
+                    self.random_partner(i)
                 };
-                let genome = ctx.space.offspring(
-                    &self.members[i].genome,
-                    &self.members[j].genome,
-                    &self.recorder,
-                    p_mut,
-                    &mut self.rng,
-                    &mut self.scratch.0,
-                );
+                let genome = if directed && holds_plan {
+                    ctx.space.recombine(
+                        &self.members[i].genome,
+                        &self.members[j].genome,
+                        &self.recorder,
+                        p_mut,
+                        &mut self.rng,
+                        &mut self.scratch.0,
+                    )
+                } else {
+                    ctx.space.offspring(
+                        &self.members[i].genome,
+                        &self.members[j].genome,
+                        &self.recorder,
+                        p_mut,
+                        &mut self.rng,
+                        &mut self.scratch.0,
+                    )
+                };
                 Member {
                     genome,
                     fitness: self.members[i].fitness,
+                    wanted: Vec::new(),
                 }
             })
             .collect();
         self.members = offspring;
+    }
+
+    /// A partner for member `i` uniformly among the others (itself in an island of one).
+    fn random_partner(&mut self, i: usize) -> usize {
+        let n = self.members.len();
+        if n > 1 {
+            let j = self.rng.gen_range(0..n - 1);
+            if j >= i {
+                j + 1
+            } else {
+                j
+            }
+        } else {
+            i
+        }
     }
 }

@@ -1,10 +1,14 @@
-//! Local search: A* + hFF inside one subspace A^(i) ∪ critical, pruned by f_global, and the
-//! precondition conflicts it observes.
+//! Local search inside one subspace A^(i) ∪ critical: A* + hFF pruned by f_global (the
+//! paper), or, with `local_search = "anytime"`, lazy GBFS + hFF with preferred operators
+//! while no plan exists yet; the precondition conflicts it observes; and, when asked, the
+//! actions a failed search's closest state is missing (`growth.rs`).
 
+use super::config::LocalSearch;
 use super::conflicts::ConflictEvent;
+use super::growth::missing_actions;
 use crate::ground::GroundTask;
 use crate::heuristic::FfHeuristic;
-use crate::search::{astar, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
+use crate::search::{astar, gbfs, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -48,6 +52,9 @@ pub struct LocalResult {
     pub interrupted: bool,
     /// Precondition conflicts the search observed (empty when the recorder is off).
     pub events: Vec<ConflictEvent>,
+    /// For a failed search with [`LocalLimits::grow`]: the actions the relaxed plan from its
+    /// closest state needs and the subspace lacks, ascending.
+    pub wanted: Vec<u32>,
 }
 
 /// The limits and switches of one local search.
@@ -61,9 +68,14 @@ pub struct LocalLimits {
     pub cancel: Arc<AtomicBool>,
     /// Report the precondition conflicts met.
     pub observe_conflicts: bool,
+    /// The search algorithm.
+    pub algorithm: LocalSearch,
+    /// On failure, name the actions the closest state's relaxed plan is missing.
+    pub grow: bool,
 }
 
-/// Runs A* + hFF restricted to `subspace` (global action indices, ascending) under `bound`.
+/// Searches `subspace` (global action indices, ascending) under `bound`: A* + hFF, or with
+/// [`LocalSearch::Anytime`] and no bound yet, lazy GBFS + hFF with preferred operators.
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
@@ -72,7 +84,8 @@ pub struct LocalLimits {
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b c)) (:goal (at c)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
-/// let limits = LocalLimits { expansions: 100, time: None, cancel: Default::default(), observe_conflicts: false };
+/// let limits = LocalLimits { expansions: 100, time: None, cancel: Default::default(),
+///     observe_conflicts: false, algorithm: Default::default(), grow: false };
 /// let all: Vec<u32> = (0..g.actions.len() as u32).collect();
 /// assert_eq!(local_search(&g, &all, &SharedBound::unbounded(), &limits).fitness.score, 2);
 /// assert!(local_search(&g, &all, &SharedBound::new(2), &limits).plan.is_none()); // f ≥ f_global pruned
@@ -86,6 +99,7 @@ pub fn local_search(
     let view = SearchTask::restricted(task, subspace);
     let mut h = FfHeuristic::new(&view);
     let observe_conflicts = limits.observe_conflicts;
+    let greedy = limits.algorithm == LocalSearch::Anytime && bound.get() == u32::MAX;
     let options = SearchOptions {
         limits: crate::search::Limits {
             expansions: Some(limits.expansions),
@@ -94,18 +108,41 @@ pub fn local_search(
         },
         bound: Some(bound.clone()),
         cancel: Some(limits.cancel.clone()),
-        preferred_operators: false,
+        preferred_operators: greedy,
         record_expanded_ops: observe_conflicts,
+        keep_closest: limits.grow,
     };
-    let r = astar(&view, &mut h, &options);
+    let r = if greedy {
+        gbfs(&view, &mut h, &options)
+    } else {
+        astar(&view, &mut h, &options)
+    };
     let events = if observe_conflicts {
         search_conflicts(task, subspace, &r.expanded_ops)
     } else {
         Vec::new()
     };
     let plan = match &r.outcome {
-        Outcome::Solved { plan, cost } => Some((plan.clone(), *cost)),
+        Outcome::Solved { plan, cost } => {
+            bound.offer(*cost);
+            Some((plan.clone(), *cost))
+        }
         _ => None,
+    };
+    let interrupted = matches!(
+        r.outcome,
+        Outcome::Cancelled | Outcome::Limit(crate::search::LimitKind::Time)
+    );
+    let wanted = if plan.is_none() && !interrupted && limits.grow {
+        let states: Vec<&[u64]> = r
+            .closest
+            .iter()
+            .chain(&r.dead_ends)
+            .map(Vec::as_slice)
+            .collect();
+        missing_actions(task, subspace, &states)
+    } else {
+        Vec::new()
     };
     let fitness = Fitness {
         unsolved: plan.is_none(),
@@ -118,12 +155,10 @@ pub fn local_search(
         plan,
         fitness,
         subspace_size: subspace.len(),
-        interrupted: matches!(
-            r.outcome,
-            Outcome::Cancelled | Outcome::Limit(crate::search::LimitKind::Time)
-        ),
+        interrupted,
         stats: r.stats,
         events,
+        wanted,
     }
 }
 

@@ -17,10 +17,13 @@ pub fn subspace_key(subspace: &[u32]) -> u64 {
 }
 
 /// What a search of one subspace found, and under which bound.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MemoEntry {
     pub bound: u32,
     pub fitness: Fitness,
+    /// The actions the search found missing (directed variation; empty otherwise).
+    #[serde(default)]
+    pub wanted: Vec<u32>,
 }
 
 /// Subspace key → the last search of that subspace. Serialises as an ascending list.
@@ -34,7 +37,7 @@ impl Memo {
     /// ```
     /// use plahx_core::plahx::{Fitness, Memo, MemoEntry};
     /// let mut memo = Memo::default();
-    /// memo.insert(7, MemoEntry { bound: 20, fitness: Fitness::UNKNOWN });
+    /// memo.insert(7, MemoEntry { bound: 20, fitness: Fitness::UNKNOWN, wanted: vec![] });
     /// assert!(memo.answer(7, 15).is_some()); // a lower bound can only find less
     /// assert!(memo.answer(7, 25).is_none());
     /// ```
@@ -43,6 +46,11 @@ impl Memo {
             .get(&key)
             .filter(|e| bound <= e.bound)
             .map(|e| e.fitness)
+    }
+
+    /// The wanted actions of the last search of the subspace (empty if none or unknown).
+    pub fn wanted(&self, key: u64) -> &[u32] {
+        self.0.get(&key).map_or(&[], |e| e.wanted.as_slice())
     }
 
     pub fn insert(&mut self, key: u64, entry: MemoEntry) {

@@ -70,6 +70,7 @@ pub fn fair_replace(members: &mut [Member], mut incoming: Vec<Migrant>, rate: us
         members[worst] = Member {
             genome: migrant.genome,
             fitness: migrant.fitness,
+            wanted: Vec::new(),
         };
         replaced += 1;
     }

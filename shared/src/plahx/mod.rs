@@ -4,7 +4,11 @@
 //!
 //! The modules, from the inside out:
 //! - [`config`]: Table 5's parameters and this implementation's additions;
+//! - [`guidance`]: the relaxed plan and landmarks of s_I;
+//! - [`effort`]: the expansion budgets, fixed or scaled with the task;
 //! - [`genome`]: the encoding x^(i), critical actions, and the global-search operators;
+//! - [`seeding`]: the initial genomes, random or guided;
+//! - [`growth`]: directed variation (subspaces grown on demand, plan recombination);
 //! - [`conflicts`]: the conflict recorder w(a, a') and its penalty;
 //! - [`local`]: the local A* in a subspace and the conflict observation;
 //! - [`memo`]: subspaces already searched;
@@ -23,23 +27,34 @@ pub mod archipelago;
 pub mod config;
 pub mod conflicts;
 pub mod driver;
+pub mod effort;
 pub mod error;
 pub mod genome;
+pub mod growth;
+pub mod guidance;
 pub mod island;
 pub mod local;
 pub mod memo;
 pub mod migration;
 pub mod report;
+pub mod seeding;
 pub mod signal;
 pub mod topology;
 
 pub use archipelago::{evolve_islands, island_sizes, Archipelago, LocalArchipelago};
-pub use config::{BoundSharing, ConflictMode, PlahxConfig, SubspaceLimit};
+pub use config::{
+    BoundSharing, ConflictMode, Effort, FallbackSearch, LocalSearch, PlahxConfig, Seeding,
+    SubspaceLimit, Variation,
+};
+pub use effort::Budgets;
+pub use growth::{grown, missing_actions, plan_genome};
+pub use guidance::{relaxed_plan, Guidance};
+pub use seeding::{initial_genome, seed_kind, SeedKind};
 pub use conflicts::{ConflictEvent, ConflictRecorder};
 pub use driver::{run, Driver, RunObserver};
 pub use error::{ErrorClass, PlahxError};
 pub use genome::{weighted_sample, ActionSpace};
-pub use island::{Island, IslandContext, Member};
+pub use island::{needs_guidance, Island, IslandContext, Member};
 pub use local::{local_search, search_conflicts, Fitness, LocalLimits, LocalResult};
 pub use memo::{subspace_key, Memo, MemoEntry};
 pub use migration::{

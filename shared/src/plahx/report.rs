@@ -53,6 +53,8 @@ pub enum StopReason {
     Effort,
     /// The best archived plan meets the admissible lower bound: it is optimal.
     Optimal,
+    /// `stall_generations` generations in a row found no cheaper plan.
+    Stalled,
     TimeLimit,
     Cancelled,
 }

@@ -70,19 +70,31 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     parent.push(0);
     op.push(u32::MAX);
     closed.push(false);
-    let finish =
-        |outcome: Outcome, mut stats: SearchStats, registry: &StateRegistry, trace: &Trace| {
-            stats.registered_states = registry.len();
-            stats.seconds = started.elapsed().as_secs_f64();
-            trace.result(task, outcome, stats)
-        };
+    // The first state of lowest finite h (state 0 until one is finite).
+    let mut closest: u32 = 0;
+    let mut dead_ends: Vec<u32> = Vec::new();
+    let finish = |outcome: Outcome,
+                  mut stats: SearchStats,
+                  registry: &StateRegistry,
+                  trace: &Trace,
+                  closest: u32,
+                  dead_ends: &[u32]| {
+        stats.registered_states = registry.len();
+        stats.seconds = started.elapsed().as_secs_f64();
+        let mut r = trace.result(task, outcome, stats);
+        if options.keep_closest && !registry.is_empty() {
+            r.closest = Some(registry.get(closest).to_vec());
+            r.dead_ends = dead_ends.iter().map(|&d| registry.get(d).to_vec()).collect();
+        }
+        r
+    };
     let Some(h0) = h0 else {
         stats.dead_ends += 1;
-        return finish(Outcome::Exhausted, stats, &registry, &trace);
+        return finish(Outcome::Exhausted, stats, &registry, &trace, closest, &dead_ends);
     };
     if h0 >= bound() {
         stats.pruned_by_bound += 1;
-        return finish(Outcome::BoundExhausted, stats, &registry, &trace);
+        return finish(Outcome::BoundExhausted, stats, &registry, &trace, closest, &dead_ends);
     }
     open.push(Reverse((key(0, h0), 0)));
 
@@ -99,7 +111,7 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
         let f = g + hs;
         if f >= bound() {
             stats.pruned_by_bound += 1 + open.len() as u64;
-            return finish(Outcome::BoundExhausted, stats, &registry, &trace);
+            return finish(Outcome::BoundExhausted, stats, &registry, &trace, closest, &dead_ends);
         }
         closed[s] = true;
         current.copy_from_slice(registry.get(id));
@@ -108,13 +120,13 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
             if let Some(b) = &options.bound {
                 b.offer(g);
             }
-            return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace);
+            return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace, closest, &dead_ends);
         }
         let wd = watchdog.check(stats.expanded, || {
             registry.bytes() + g_of.capacity() * 17 + open.capacity() * 16
         });
         if let Some(stop) = wd {
-            return finish(stop, stats, &registry, &trace);
+            return finish(stop, stats, &registry, &trace, closest, &dead_ends);
         }
         stats.expanded += 1;
         if s != 0 {
@@ -139,10 +151,16 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
                     None => {
                         h_of.push(DEAD);
                         stats.dead_ends += 1;
+                        if options.keep_closest && dead_ends.len() < super::DEAD_END_SAMPLE {
+                            dead_ends.push(sid);
+                        }
                     }
                     Some(hv) => {
                         h_of.push(hv);
-                        stats.min_h = Some(stats.min_h.map_or(hv, |m| m.min(hv)));
+                        if stats.min_h.is_none_or(|m| hv < m) {
+                            stats.min_h = Some(hv);
+                            closest = sid;
+                        }
                         if new_g.saturating_add(hv) >= bound() {
                             stats.pruned_by_bound += 1;
                             pruned_any = true;
@@ -173,5 +191,5 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     } else {
         Outcome::Exhausted
     };
-    finish(outcome, stats, &registry, &trace)
+    finish(outcome, stats, &registry, &trace, closest, &dead_ends)
 }

@@ -53,12 +53,24 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
     let mut seq: u64 = 0;
     let mut best_h = u32::MAX;
 
-    let finish =
-        |outcome: Outcome, mut stats: SearchStats, registry: &StateRegistry, trace: &Trace| {
-            stats.registered_states = registry.len();
-            stats.seconds = started.elapsed().as_secs_f64();
-            trace.result(task, outcome, stats)
-        };
+    // The first state of lowest finite h (state 0 until one is finite).
+    let mut closest: u32 = 0;
+    let mut dead_ends: Vec<u32> = Vec::new();
+    let finish = |outcome: Outcome,
+                  mut stats: SearchStats,
+                  registry: &StateRegistry,
+                  trace: &Trace,
+                  closest: u32,
+                  dead_ends: &[u32]| {
+        stats.registered_states = registry.len();
+        stats.seconds = started.elapsed().as_secs_f64();
+        let mut r = trace.result(task, outcome, stats);
+        if options.keep_closest && !registry.is_empty() {
+            r.closest = Some(registry.get(closest).to_vec());
+            r.dead_ends = dead_ends.iter().map(|&d| registry.get(d).to_vec()).collect();
+        }
+        r
+    };
 
     let mut current = task.initial_state();
     let mut next = vec![0u64; words];
@@ -94,12 +106,20 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                 stats.initial_h = hv;
             }
             match hv {
-                None => stats.dead_ends += 1,
+                None => {
+                    stats.dead_ends += 1;
+                    if options.keep_closest && dead_ends.len() < super::DEAD_END_SAMPLE {
+                        dead_ends.push(id);
+                    }
+                }
                 Some(hv) => {
-                    stats.min_h = Some(stats.min_h.map_or(hv, |m| m.min(hv)));
+                    if stats.min_h.is_none_or(|m| hv < m) {
+                        stats.min_h = Some(hv);
+                        closest = id;
+                    }
                     if task.is_goal(&current) {
                         let plan = extract_plan(task, &parent, &op, id);
-                        return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace);
+                        return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace, closest, &dead_ends);
                     }
                     if hv < best_h {
                         best_h = hv;
@@ -112,7 +132,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                             + g_of.capacity() * 12
                             + (lists[0].len() + lists[1].len()) * 24
                     }) {
-                        return finish(stop, stats, &registry, &trace);
+                        return finish(stop, stats, &registry, &trace, closest, &dead_ends);
                     }
                     stats.expanded += 1;
                     if a != u32::MAX {
@@ -143,7 +163,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
         let _ = expand;
         // Pop the next entry from the less-used non-empty list.
         let choice = match (lists[0].is_empty(), lists[1].is_empty()) {
-            (true, true) => return finish(Outcome::Exhausted, stats, &registry, &trace),
+            (true, true) => return finish(Outcome::Exhausted, stats, &registry, &trace, closest, &dead_ends),
             (false, true) => 0,
             (true, false) => 1,
             (false, false) => usize::from(priority[1] < priority[0]),

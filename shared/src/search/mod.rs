@@ -85,6 +85,9 @@ pub struct SearchOptions {
     pub preferred_operators: bool,
     /// Report the actions that generated expanded states ([`SearchResult::expanded_ops`]).
     pub record_expanded_ops: bool,
+    /// Report the evaluated state of lowest h ([`SearchResult::closest`]) and the first
+    /// dead ends met ([`SearchResult::dead_ends`]).
+    pub keep_closest: bool,
 }
 
 /// How a search ended.
@@ -131,7 +134,20 @@ pub struct SearchResult {
     /// Global indices of the actions that generated an expanded state, ascending (only with
     /// [`SearchOptions::record_expanded_ops`]).
     pub expanded_ops: Vec<u32>,
+    /// The first evaluated state of lowest finite h (the initial state if none was finite),
+    /// packed (only with [`SearchOptions::keep_closest`]): where a failed search got closest
+    /// to the goal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closest: Option<Vec<u64>>,
+    /// The first [`DEAD_END_SAMPLE`] dead ends the heuristic reported, packed (only with
+    /// [`SearchOptions::keep_closest`]). In a restricted view these are where the missing
+    /// actions show.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dead_ends: Vec<Vec<u64>>,
 }
+
+/// How many dead ends [`SearchOptions::keep_closest`] keeps.
+pub const DEAD_END_SAMPLE: usize = 8;
 
 impl SearchResult {
     pub fn plan(&self) -> Option<&[u32]> {
@@ -250,6 +266,8 @@ impl Trace {
             outcome,
             stats,
             expanded_ops,
+            closest: None,
+            dead_ends: Vec::new(),
         }
     }
 }

@@ -1,0 +1,101 @@
+//! Directed variation: growing subspaces on demand, and recombining plans.
+//!
+//! When a local search fails, the subspace lacks actions. The search's closest state (the
+//! first of lowest h it evaluated, or s_I when even s_I was a dead end in the subspace) says
+//! where it got stuck; the relaxed plan from that state over *all* actions names the actions
+//! it would use next. Those not in the subspace are the member's `wanted` actions
+//! ([`missing_actions`]), and its offspring is its genome plus them ([`grown`]) instead of a
+//! uniform mutation: each failure adds what the relaxation says is missing, so a guided
+//! genome converges to a subspace that holds a plan within a few generations.
+//!
+//! A member that found a plan keeps exactly that plan's non-critical actions as its genome
+//! ([`plan_genome`]); two such members' union is a subspace holding both plans, in which A*
+//! under f_global can only return a plan cheaper than both (plan recombination).
+
+use super::genome::ActionSpace;
+use super::guidance::relaxed_plan;
+use crate::ground::GroundTask;
+use crate::heuristic::{Combine, RelaxedExploration};
+use crate::search::SearchTask;
+
+/// The actions of the relaxed plans from `states` (over all actions of `task`) that
+/// `subspace` (ascending) lacks, ascending and distinct; empty when every state is a dead end
+/// even with all actions, or every relaxed plan is inside the subspace.
+///
+/// ```
+/// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
+/// use plahx_core::plahx::missing_actions;
+/// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p) (q) (r)) (:action a :parameters () :precondition (p) :effect (q)) (:action b :parameters () :precondition (q) :effect (r)))");
+/// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (r)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let init = SearchTask::new(&g).initial_state();
+/// assert_eq!(missing_actions(&g, &[1], &[&init]), vec![0]); // b is there, a is missing
+/// ```
+pub fn missing_actions(task: &GroundTask, subspace: &[u32], states: &[&[u64]]) -> Vec<u32> {
+    if states.is_empty() {
+        return Vec::new();
+    }
+    let view = SearchTask::new(task);
+    let mut exploration = RelaxedExploration::new(&view, Combine::Sum);
+    let mut missing: Vec<u32> = states
+        .iter()
+        .flat_map(|s| relaxed_plan(&mut exploration, s).unwrap_or_default())
+        .filter(|a| subspace.binary_search(a).is_err())
+        .collect();
+    missing.sort_unstable();
+    missing.dedup();
+    missing
+}
+
+/// A failed member's offspring: its genome plus the non-critical `wanted` actions it lacks.
+/// Over max_len, the wanted actions stay and the genome's oldest entries go first.
+///
+/// ```
+/// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// use plahx_core::plahx::{grown, ActionSpace};
+/// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
+/// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c d e) (:init (at a) (link a b) (link b c) (link c d) (link d e) (link c b) (link d c)) (:goal (at e)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let space = ActionSpace::new(&g, 3);
+/// let pool = &space.pool;
+/// assert_eq!(grown(&space, &[pool[0]], &[pool[1]]), vec![pool[0], pool[1]]);
+/// assert_eq!(grown(&space, &pool[0..3], &[pool[3]]).len(), 3); // l_max holds
+/// ```
+pub fn grown(space: &ActionSpace, genome: &[u32], wanted: &[u32]) -> Vec<u32> {
+    let mut child: Vec<u32> = genome.to_vec();
+    let new: Vec<u32> = wanted
+        .iter()
+        .copied()
+        .filter(|&a| !space.is_critical(a) && !genome.contains(&a))
+        .collect();
+    child.extend(&new);
+    if child.len() > space.max_len {
+        let excess = child.len() - space.max_len;
+        let drop = excess.min(genome.len());
+        child.drain(0..drop);
+        child.truncate(space.max_len);
+    }
+    child
+}
+
+/// The genome that stands for a plan: its non-critical actions in plan order, without
+/// repeats, padded from `fallback` (the genome that found it) up to min_len and cut to
+/// max_len.
+pub fn plan_genome(space: &ActionSpace, plan: &[u32], fallback: &[u32]) -> Vec<u32> {
+    let mut genome: Vec<u32> = Vec::new();
+    for &a in plan {
+        if !space.is_critical(a) && !genome.contains(&a) {
+            genome.push(a);
+        }
+    }
+    for &a in fallback {
+        if genome.len() >= space.min_len {
+            break;
+        }
+        if !genome.contains(&a) {
+            genome.push(a);
+        }
+    }
+    genome.truncate(space.max_len);
+    genome
+}
