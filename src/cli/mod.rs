@@ -5,6 +5,7 @@ mod client;
 mod cluster;
 mod daemon;
 mod ground;
+mod peer;
 mod plan;
 mod validate;
 mod watch;
@@ -100,6 +101,9 @@ enum Command {
     Watch(watch::WatchArgs),
     /// Show a coordinator's workers and jobs.
     Status(watch::StatusArgs),
+    /// The far end of a transport for `bench cluster` and the tests (not for direct use).
+    #[command(hide = true)]
+    TransportPeer(peer::PeerArgs),
 }
 
 pub fn run(cli: Cli) -> Exit {
@@ -113,6 +117,7 @@ pub fn run(cli: Cli) -> Exit {
         Command::Worker(a) => daemon::worker(a),
         Command::Watch(a) => watch::run(a),
         Command::Status(a) => watch::status(a),
+        Command::TransportPeer(a) => peer::run(a),
     }
 }
 

@@ -7,4 +7,6 @@ mod common;
 mod corpus;
 mod crosscheck;
 mod domains;
+mod mutex;
 mod plahx;
+mod transport;

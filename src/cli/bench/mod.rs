@@ -1,8 +1,11 @@
-//! `plahx bench …`: benchmark data (generate, import) and measurements (compare).
+//! `plahx bench …`: benchmark data (generate, import) and measurements (compare, planners,
+//! sweep, cluster).
 
 mod baselines;
+mod cluster;
 mod compare;
 mod generate;
+mod ground;
 mod import;
 mod planners;
 mod svg;
@@ -29,8 +32,14 @@ enum BenchCommand {
     /// PLAHX beside our A*, our GBFS and Fast Downward's lama-first and astar(ff()) on IPC
     /// instances and the paper's four domains (needs ../shared/tools).
     Planners(planners::PlannersArgs),
+    /// Ground actions with and without mutex pruning, its CPU-time ratio, and Fast Downward's
+    /// translator operator counts beside them (needs ../shared).
+    Ground(ground::GroundBenchArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
+    /// Cluster transports: signal round trip over shm, gRPC and raw TCP between two processes,
+    /// and zenoh's detection of a killed or stopped worker.
+    Cluster(cluster::ClusterArgs),
 }
 
 pub fn run(a: BenchArgs) -> Exit {
@@ -39,6 +48,8 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::ImportSaycanpay(a) => import::run(a),
         BenchCommand::Compare(a) => compare::run(a),
         BenchCommand::Sweep(a) => sweep::run(a),
+        BenchCommand::Ground(a) => ground::run(a),
         BenchCommand::Planners(a) => planners::run(a),
+        BenchCommand::Cluster(a) => cluster::run(a),
     }
 }
