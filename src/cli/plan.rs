@@ -7,7 +7,8 @@ use plahx_core::ground::{ground_with, GroundOptions};
 use plahx_core::heuristic::HeuristicKind;
 use plahx_core::pddl::SourceFile;
 use plahx_core::plahx::{
-    BoundSharing, ConflictMode, MigrationMode, PlahxConfig, RunLimits, SubspaceLimit, Topology,
+    BoundSharing, ConflictMode, Effort, LocalSearch, MigrationMode, PlahxConfig, RunLimits,
+    Seeding, SubspaceLimit, Topology, Variation,
 };
 use plahx_core::plan::format_plan;
 use plahx_core::planner::{plahx_and_validate, search_and_validate, Algorithm, PlanReport, Status};
@@ -87,10 +88,37 @@ pub struct PlanArgs {
 }
 
 /// The PLAHX parameters (the paper's Table 5 and this implementation's additions). A flag
-/// overrides the `--config` file, which overrides the paper's defaults.
+/// overrides the `--config` file, which overrides the defaults (or, with `--paper`, the
+/// paper's configuration).
 #[derive(Args, Debug, Default)]
 #[command(next_help_heading = "PLAHX (--planner plahx)")]
 struct PlahxFlags {
+    /// The pure method of the paper: every Table 5 default, random seeding, the paper's
+    /// variation, A* in every subspace, fixed budgets, no stall stop, no fallback, no
+    /// polishing. Without it, plahx runs as an anytime planner (see DESIGN.md, "PLAHX at
+    /// scale").
+    #[arg(long)]
+    paper: bool,
+    /// Initial genomes: guided (from the relaxed plan of s_I and LM-cut landmarks) or random
+    /// (the paper) [default: guided].
+    #[arg(long, value_name = "S", value_parser = ["guided", "random"])]
+    seeding: Option<String>,
+    /// Offspring: directed (failed members grow by missing relaxed-plan actions, plans
+    /// recombine) or paper [default: directed].
+    #[arg(long, value_name = "V", value_parser = ["directed", "paper"])]
+    variation: Option<String>,
+    /// Search inside a subspace: anytime (GBFS with preferred operators until a plan exists,
+    /// then A* under f_global) or astar (the paper) [default: anytime].
+    #[arg(long, value_name = "S", value_parser = ["anytime", "astar"])]
+    local_search: Option<String>,
+    /// Budgets: scaled (with hFF(s_I); the expansion flags are floors) or fixed
+    /// [default: scaled].
+    #[arg(long, value_name = "E", value_parser = ["scaled", "fixed"])]
+    effort: Option<String>,
+    /// Stop after N generations without a cheaper plan once one exists, 0 = never
+    /// [default: 3].
+    #[arg(long, value_name = "N")]
+    stall_generations: Option<usize>,
     /// TOML file with any of the keys below (snake_case), e.g. `population = 6`.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
@@ -178,13 +206,15 @@ struct PlahxFlags {
 
 impl PlahxFlags {
     fn config(&self) -> Result<PlahxConfig, String> {
+        let base = self.paper.then(PlahxConfig::paper);
         let mut c = match &self.config {
             Some(path) => {
                 let text = std::fs::read_to_string(path)
                     .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-                PlahxConfig::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))?
+                PlahxConfig::from_toml_over(&text, base)
+                    .map_err(|e| format!("{}: {e}", path.display()))?
             }
-            None => PlahxConfig::default(),
+            None => base.unwrap_or_default(),
         };
         macro_rules! set {
             ($($flag:ident => $field:ident),*) => { $( if let Some(v) = self.$flag { c.$field = v; } )* };
@@ -195,7 +225,8 @@ impl PlahxFlags {
              weight_floor => weight_floor, islands => islands, migrate_every => migrate_every,
              migrants => migrants, replace_rate => replace_rate, seed => seed, threads => threads,
              local_expansions => local_expansions, population_expansions => population_expansions,
-             polish_expansions => polish_expansions);
+             polish_expansions => polish_expansions, stall_generations => stall_generations);
+        self.set_strategies(&mut c);
         if let Some(b) = &self.bound_sharing {
             c.bound_sharing = if b == "immediate" {
                 BoundSharing::Immediate
@@ -227,6 +258,22 @@ impl PlahxFlags {
         }
         c.check().map_err(|e| e.to_string())?;
         Ok(c)
+    }
+
+    /// The strategy switches this implementation adds to the paper (clap restricts values).
+    fn set_strategies(&self, c: &mut PlahxConfig) {
+        if let Some(s) = &self.seeding {
+            c.seeding = if s == "random" { Seeding::Random } else { Seeding::Guided };
+        }
+        if let Some(v) = &self.variation {
+            c.variation = if v == "paper" { Variation::Paper } else { Variation::Directed };
+        }
+        if let Some(l) = &self.local_search {
+            c.local_search = if l == "astar" { LocalSearch::Astar } else { LocalSearch::Anytime };
+        }
+        if let Some(e) = &self.effort {
+            c.effort = if e == "fixed" { Effort::Fixed } else { Effort::Scaled };
+        }
     }
 }
 

@@ -167,7 +167,8 @@ pub enum LocalSearch {
 pub enum Effort {
     /// `local_expansions` and `population_expansions` as given.
     Fixed,
-    /// Both follow the task: see `effort.rs`; the given values are the floors.
+    /// The local and polishing budgets follow the task (see `effort.rs`); the configured
+    /// values are their caps.
     #[default]
     Scaled,
 }

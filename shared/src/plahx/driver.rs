@@ -98,7 +98,7 @@ impl<'t> Driver<'t> {
             let view = SearchTask::new(task);
             LmCut::new(&view).evaluate(&view.initial_state())
         };
-        let budgets = Budgets::new(config, &guidance);
+        let budgets = Budgets::new(config, &guidance, task.actions.len());
         Driver {
             observer: None,
             task,

@@ -3,19 +3,27 @@
 //! at the same point on a busy and on an idle machine.
 //!
 //! With `effort = "fixed"` they are the configured values. With `effort = "scaled"` they
-//! follow the task: a plan is roughly hFF(s_I) steps long, and a search in a subspace that
-//! holds one needs a few expansions per step and per branch, so the local budget grows with
-//! hFF(s_I) and the population budget with the local one. The configured values act as
-//! floors (small tasks keep the fixed budgets); DESIGN.md gives the measurements behind the
-//! factors.
+//! follow the task. A subspace that holds a plan lets GBFS with preferred operators find it
+//! in a few expansions per step (our full-space GBFS needs about six per step of hFF(s_I) on
+//! the IPC sets), while a subspace that lacks an action makes a search wander until its
+//! budget ends. The budget of a failing search is the price of a growth step, so the local
+//! budget is small: a base, a few expansions per step of the relaxed plan of s_I and per two
+//! actions of |A|, capped by `local_expansions`. Polishing gets five local budgets (a cheap
+//! attempt; the population's A* under f_global improves plans instead). The population
+//! budget stays as configured. DESIGN.md ("PLAHX at scale") gives the measurements behind
+//! the factors.
 
 use super::config::{Effort, PlahxConfig};
 use super::guidance::Guidance;
 
-/// Expansions per step of the relaxed plan of s_I that one local search may spend.
-pub const LOCAL_PER_STEP: u64 = 200;
-/// Local-search budgets the whole population phase may spend.
-pub const POPULATION_PER_LOCAL: u64 = 20;
+/// The local budget every task gets.
+pub const LOCAL_BASE: u64 = 500;
+/// Local expansions per step of the relaxed plan of s_I.
+pub const LOCAL_PER_STEP: u64 = 10;
+/// One local expansion per this many ground actions.
+pub const ACTIONS_PER_EXPANSION: u64 = 2;
+/// Local budgets the polishing search gets.
+pub const POLISH_PER_LOCAL: u64 = 5;
 
 /// The budgets of one run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,17 +37,19 @@ pub struct Budgets {
 }
 
 impl Budgets {
-    /// The budgets of `config` for a task with this guidance.
+    /// The budgets of `config` for a task of `actions` ground actions with this guidance.
     ///
     /// ```
     /// use plahx_core::plahx::{Budgets, Guidance, PlahxConfig};
-    /// let guide = Guidance { h_ff: Some(300), ..Guidance::default() };
-    /// let fixed = Budgets::new(&PlahxConfig::paper(), &guide);
+    /// let guide = Guidance { h_ff: Some(60), ..Guidance::default() };
+    /// let fixed = Budgets::new(&PlahxConfig::paper(), &guide, 1000);
     /// assert_eq!((fixed.local, fixed.population), (10_000, 200_000));
-    /// let scaled = Budgets::new(&PlahxConfig::default(), &guide);
-    /// assert!(scaled.local > fixed.local && scaled.population > fixed.population);
+    /// let scaled = Budgets::new(&PlahxConfig::default(), &guide, 1000);
+    /// assert_eq!(scaled.local, 500 + 600 + 500);
+    /// let huge = Budgets::new(&PlahxConfig::default(), &guide, 100_000);
+    /// assert_eq!(huge.local, 10_000); // capped by local_expansions
     /// ```
-    pub fn new(config: &PlahxConfig, guidance: &Guidance) -> Budgets {
+    pub fn new(config: &PlahxConfig, guidance: &Guidance, actions: usize) -> Budgets {
         let fixed = Budgets {
             local: config.local_expansions,
             population: config.population_expansions,
@@ -48,16 +58,16 @@ impl Budgets {
         if config.effort == Effort::Fixed {
             return fixed;
         }
-        let steps = guidance.h_ff.unwrap_or(0) as u64 + 1;
-        let local = fixed.local.max(LOCAL_PER_STEP.saturating_mul(steps));
-        let scale = |floor: u64, v: u64| if floor == 0 { 0 } else { floor.max(v) };
+        let steps = guidance.h_ff.unwrap_or(0) as u64;
+        let local = (LOCAL_BASE
+            + LOCAL_PER_STEP.saturating_mul(steps)
+            + actions as u64 / ACTIONS_PER_EXPANSION)
+            .min(fixed.local)
+            .max(1);
         Budgets {
             local,
-            population: scale(
-                fixed.population,
-                POPULATION_PER_LOCAL.saturating_mul(local),
-            ),
-            polish: scale(fixed.polish, local),
+            population: fixed.population,
+            polish: fixed.polish.min(POLISH_PER_LOCAL.saturating_mul(local)),
         }
     }
 }

@@ -98,7 +98,7 @@ impl<'t> IslandContext<'t> {
             cancel: Arc::new(AtomicBool::new(false)),
             live_bound: SharedBound::unbounded(),
             parallel: config.threads > 1,
-            budgets: Budgets::new(config, &guidance),
+            budgets: Budgets::new(config, &guidance, task.actions.len()),
             guidance,
         }
     }

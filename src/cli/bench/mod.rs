@@ -8,6 +8,7 @@ mod generate;
 mod ground;
 mod import;
 mod planners;
+mod scale;
 mod svg;
 mod sweep;
 
@@ -35,6 +36,10 @@ enum BenchCommand {
     /// Ground actions with and without mutex pruning, its CPU-time ratio, and Fast Downward's
     /// translator operator counts beside them (needs ../shared).
     Ground(ground::GroundBenchArgs),
+    /// PLAHX's default on IPC instances larger than the paper's beside lama-first,
+    /// astar(ff()) and our GBFS (coverage, population share, lengths, CPU ratio), or with
+    /// --pop the N_pop scaling experiment (needs ../shared/tools).
+    Scale(scale::ScaleArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
     /// Cluster transports: signal round trip over shm, gRPC and raw TCP between two processes,
@@ -50,6 +55,7 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::Sweep(a) => sweep::run(a),
         BenchCommand::Ground(a) => ground::run(a),
         BenchCommand::Planners(a) => planners::run(a),
+        BenchCommand::Scale(a) => scale::run(a),
         BenchCommand::Cluster(a) => cluster::run(a),
     }
 }

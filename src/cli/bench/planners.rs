@@ -55,26 +55,55 @@ pub struct PlannersArgs {
     /// Keep the generated instances and Fast Downward's work here.
     #[arg(long, value_name = "DIR")]
     work_dir: Option<PathBuf>,
+    /// PLAHX's configuration (TOML, as for `plan --config`); `--seed` still sets its seed.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
 }
 
-struct Instance {
-    group: String,
-    name: String,
-    domain: PathBuf,
-    problem: PathBuf,
+/// The PLAHX configuration of a benchmark: `file` (over the paper's configuration when
+/// `paper`), else the default or the paper's, with `seed`.
+pub(super) fn bench_config(
+    file: Option<&Path>,
+    paper: bool,
+    seed: u64,
+) -> Result<PlahxConfig, String> {
+    let base = paper.then(PlahxConfig::paper);
+    let config = match file {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            PlahxConfig::from_toml_over(&text, base)
+                .map_err(|e| format!("{}: {e}", path.display()))?
+        }
+        None => base.unwrap_or_default(),
+    };
+    Ok(PlahxConfig { seed, ..config })
+}
+
+pub(super) struct Instance {
+    pub group: String,
+    pub name: String,
+    pub domain: PathBuf,
+    pub problem: PathBuf,
 }
 
 #[derive(Serialize, Clone, Debug, Default)]
-struct Run {
-    planner: String,
-    status: String,
-    length: Option<u64>,
-    cpu_s: Option<f64>,
-    search_s: Option<f64>,
-    expanded: Option<u64>,
-    valid: Option<bool>,
+pub(super) struct Run {
+    pub planner: String,
+    pub status: String,
+    pub length: Option<u64>,
+    pub cpu_s: Option<f64>,
+    pub search_s: Option<f64>,
+    pub expanded: Option<u64>,
+    pub valid: Option<bool>,
     /// PLAHX only: `population`, `fallback` or `polish`.
-    source: Option<String>,
+    pub source: Option<String>,
+    /// PLAHX only: seconds from the run's start to its first archived plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_plan_s: Option<f64>,
+    /// PLAHX only: LM-cut(s_I), a lower bound on every plan's cost.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lower_bound: Option<u32>,
 }
 
 #[derive(Serialize, Debug)]
@@ -160,7 +189,13 @@ fn instances(a: &PlannersArgs, shared: &Path, work: &Path) -> Result<Vec<Instanc
     Ok(out)
 }
 
-fn ours(planner: &str, inst: &Instance, a: &PlannersArgs) -> Run {
+fn ours(planner: &str, inst: &Instance, a: &PlannersArgs, config: &PlahxConfig) -> Run {
+    run_ours(planner, inst, a.timeout, config)
+}
+
+/// Runs one of our planners (`plahx` with `config`, `astar` or `gbfs` with hFF) on `inst`,
+/// timing it by this thread's CPU clock from parsing to the validated plan.
+pub(super) fn run_ours(planner: &str, inst: &Instance, timeout: f64, config: &PlahxConfig) -> Run {
     let mut run = Run {
         planner: planner.into(),
         ..Run::default()
@@ -176,16 +211,12 @@ fn ours(planner: &str, inst: &Instance, a: &PlannersArgs) -> Run {
     };
     let task = ground(&lifted);
     let search0 = thread_cpu_seconds();
-    let time = Some(Duration::from_secs_f64(a.timeout));
+    let time = Some(Duration::from_secs_f64(timeout));
     let report: PlanReport = if planner == "plahx" {
-        let config = PlahxConfig {
-            seed: a.seed,
-            ..PlahxConfig::default()
-        };
         match plahx_and_validate(
             &lifted,
             &task,
-            &config,
+            config,
             &RunLimits { time, cancel: None },
             started,
         ) {
@@ -227,6 +258,10 @@ fn ours(planner: &str, inst: &Instance, a: &PlannersArgs) -> Run {
         run.cpu_s = Some(end - cpu0);
         run.search_s = Some(end - search0);
     }
+    if let Some(p) = &report.plahx {
+        run.first_plan_s = p.archive.iter().map(|a| a.seconds).reduce(f64::min);
+        run.lower_bound = p.lower_bound;
+    }
     run.source = report
         .plahx
         .as_ref()
@@ -239,7 +274,7 @@ fn ours(planner: &str, inst: &Instance, a: &PlannersArgs) -> Run {
     run
 }
 
-fn fd(planner: &str, inst: &Instance, shared: &Path, work: &Path, timeout: f64) -> Run {
+pub(super) fn fd(planner: &str, inst: &Instance, shared: &Path, work: &Path, timeout: f64) -> Run {
     let mut run = Run {
         planner: planner.into(),
         ..Run::default()
@@ -278,6 +313,13 @@ pub fn run(a: PlannersArgs) -> Exit {
     let work = a.work_dir.clone().unwrap_or_else(|| {
         std::env::temp_dir().join(format!("plahx-planners-{}", std::process::id()))
     });
+    let config = match bench_config(a.config.as_deref(), false, a.seed) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+    };
     let insts = match instances(&a, &shared, &work) {
         Ok(v) => v,
         Err(e) => {
@@ -294,7 +336,7 @@ pub fn run(a: PlannersArgs) -> Exit {
                 if p.starts_with("fd-") {
                     fd(p, inst, &shared, &work, a.timeout)
                 } else {
-                    ours(p, inst, &a)
+                    ours(p, inst, &a, &config)
                 }
             })
             .collect();
