@@ -263,16 +263,32 @@ impl PlahxFlags {
     /// The strategy switches this implementation adds to the paper (clap restricts values).
     fn set_strategies(&self, c: &mut PlahxConfig) {
         if let Some(s) = &self.seeding {
-            c.seeding = if s == "random" { Seeding::Random } else { Seeding::Guided };
+            c.seeding = if s == "random" {
+                Seeding::Random
+            } else {
+                Seeding::Guided
+            };
         }
         if let Some(v) = &self.variation {
-            c.variation = if v == "paper" { Variation::Paper } else { Variation::Directed };
+            c.variation = if v == "paper" {
+                Variation::Paper
+            } else {
+                Variation::Directed
+            };
         }
         if let Some(l) = &self.local_search {
-            c.local_search = if l == "astar" { LocalSearch::Astar } else { LocalSearch::Anytime };
+            c.local_search = if l == "astar" {
+                LocalSearch::Astar
+            } else {
+                LocalSearch::Anytime
+            };
         }
         if let Some(e) = &self.effort {
-            c.effort = if e == "fixed" { Effort::Fixed } else { Effort::Scaled };
+            c.effort = if e == "fixed" {
+                Effort::Fixed
+            } else {
+                Effort::Scaled
+            };
         }
     }
 }

@@ -373,7 +373,10 @@ impl PlahxConfig {
     /// let d = PlahxConfig::from_toml_over("fallback = true", Some(PlahxConfig::paper())).unwrap();
     /// assert!(d.fallback && d.paper && d.seeding == Seeding::Random);
     /// ```
-    pub fn from_toml_over(text: &str, base: Option<PlahxConfig>) -> Result<PlahxConfig, PlahxError> {
+    pub fn from_toml_over(
+        text: &str,
+        base: Option<PlahxConfig>,
+    ) -> Result<PlahxConfig, PlahxError> {
         let syntax = |e: toml::de::Error| PlahxError::ConfigSyntax(e.to_string());
         // The first read reports errors with their line and column.
         let plain: PlahxConfig = toml::from_str(text).map_err(syntax)?;

@@ -46,8 +46,8 @@ pub fn run(
     config.check()?;
     let cancel = limits.cancel.clone().unwrap_or_default();
     let driver = Driver::new(task, config, limits);
-    let ctx = IslandContext::with_guidance(task, config, driver.guidance().clone())
-        .with_cancel(cancel);
+    let ctx =
+        IslandContext::with_guidance(task, config, driver.guidance().clone()).with_cancel(cancel);
     let mut islands = LocalArchipelago::new(&ctx)?;
     driver.run(&mut islands)
 }
@@ -215,7 +215,10 @@ impl<'t> Driver<'t> {
             return Some(StopReason::Effort);
         }
         let stall = self.config.stall_generations as u32;
-        if stall > 0 && best < u32::MAX && self.report.generations as u32 >= self.last_improvement + stall {
+        if stall > 0
+            && best < u32::MAX
+            && self.report.generations as u32 >= self.last_improvement + stall
+        {
             return Some(StopReason::Stalled);
         }
         None

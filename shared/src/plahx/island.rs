@@ -24,10 +24,10 @@ use super::error::PlahxError;
 use super::genome::ActionSpace;
 use super::growth::{grown, plan_genome};
 use super::guidance::Guidance;
-use super::seeding::{initial_genome, seed_kind};
 use super::local::{local_search, Fitness, LocalLimits, LocalResult};
 use super::memo::{subspace_key, Memo, MemoEntry};
 use super::migration::{fair_replace, select_best};
+use super::seeding::{initial_genome, seed_kind};
 use super::signal::{
     GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, OutputSignal,
 };

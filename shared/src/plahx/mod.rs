@@ -46,14 +46,13 @@ pub use config::{
     BoundSharing, ConflictMode, Effort, FallbackSearch, LocalSearch, PlahxConfig, Seeding,
     SubspaceLimit, Variation,
 };
-pub use effort::Budgets;
-pub use growth::{grown, missing_actions, plan_genome};
-pub use guidance::{relaxed_plan, Guidance};
-pub use seeding::{initial_genome, seed_kind, SeedKind};
 pub use conflicts::{ConflictEvent, ConflictRecorder};
 pub use driver::{run, Driver, RunObserver};
+pub use effort::Budgets;
 pub use error::{ErrorClass, PlahxError};
 pub use genome::{weighted_sample, ActionSpace};
+pub use growth::{grown, missing_actions, plan_genome};
+pub use guidance::{relaxed_plan, Guidance};
 pub use island::{needs_guidance, Island, IslandContext, Member};
 pub use local::{local_search, search_conflicts, Fitness, LocalLimits, LocalResult};
 pub use memo::{subspace_key, Memo, MemoEntry};
@@ -63,6 +62,7 @@ pub use migration::{
 pub use report::{
     process_cpu_seconds, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits, StopReason,
 };
+pub use seeding::{initial_genome, seed_kind, SeedKind};
 pub use signal::{
     GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, Mailbox, Migrant,
     OutputSignal,

@@ -289,19 +289,34 @@ fn the_pure_method_can_fail_and_the_fallback_completes_it() {
         init.join(" ")
     );
     let (_, g) = task(d, &p);
+    // The paper's random seeding (the default's guided genomes hold the relaxed plan, which
+    // here is the plan).
     let pure = PlahxConfig {
         generations: 1,
-        fallback: false,
-        ..PlahxConfig::default()
+        ..PlahxConfig::paper()
     };
     let r = run(&g, &pure, &RunLimits::default()).unwrap();
     assert!(r.plan.is_none() && !r.fallback_used);
     let with = PlahxConfig {
         generations: 1,
-        ..PlahxConfig::default()
+        fallback: true,
+        ..PlahxConfig::paper()
     };
     let r = run(&g, &with, &RunLimits::default()).unwrap();
     assert_eq!(r.source, Some(PlanSource::Fallback));
+    assert_eq!(r.cost, Some(13));
+    // The default seeds genomes from the relaxed plan of s_I, which holds this plan: the
+    // population finds it in the first generation.
+    let guided = PlahxConfig {
+        generations: 1,
+        ..PlahxConfig::default()
+    };
+    let r = run(&g, &guided, &RunLimits::default()).unwrap();
+    assert!(
+        matches!(r.source, Some(PlanSource::Population { .. })),
+        "{:?}",
+        r.source
+    );
     assert_eq!(r.cost, Some(13));
 }
 
@@ -339,10 +354,12 @@ fn conflicts_switch_changes_the_weights() {
 #[test]
 fn islands_exchange_migrants_and_conflicts() {
     let (_, g) = task(BLOCKS, &blocks_problem(4));
+    // Random seeding: guided genomes are the same on every island by design.
     let config = PlahxConfig {
         islands: 2,
         population: 4,
         migrate_every: 1,
+        seeding: Seeding::Random,
         ..PlahxConfig::default()
     };
     let ctx = IslandContext::new(&g, &config);

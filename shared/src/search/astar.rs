@@ -84,17 +84,34 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
         let mut r = trace.result(task, outcome, stats);
         if options.keep_closest && !registry.is_empty() {
             r.closest = Some(registry.get(closest).to_vec());
-            r.dead_ends = dead_ends.iter().map(|&d| registry.get(d).to_vec()).collect();
+            r.dead_ends = dead_ends
+                .iter()
+                .map(|&d| registry.get(d).to_vec())
+                .collect();
         }
         r
     };
     let Some(h0) = h0 else {
         stats.dead_ends += 1;
-        return finish(Outcome::Exhausted, stats, &registry, &trace, closest, &dead_ends);
+        return finish(
+            Outcome::Exhausted,
+            stats,
+            &registry,
+            &trace,
+            closest,
+            &dead_ends,
+        );
     };
     if h0 >= bound() {
         stats.pruned_by_bound += 1;
-        return finish(Outcome::BoundExhausted, stats, &registry, &trace, closest, &dead_ends);
+        return finish(
+            Outcome::BoundExhausted,
+            stats,
+            &registry,
+            &trace,
+            closest,
+            &dead_ends,
+        );
     }
     open.push(Reverse((key(0, h0), 0)));
 
@@ -111,7 +128,14 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
         let f = g + hs;
         if f >= bound() {
             stats.pruned_by_bound += 1 + open.len() as u64;
-            return finish(Outcome::BoundExhausted, stats, &registry, &trace, closest, &dead_ends);
+            return finish(
+                Outcome::BoundExhausted,
+                stats,
+                &registry,
+                &trace,
+                closest,
+                &dead_ends,
+            );
         }
         closed[s] = true;
         current.copy_from_slice(registry.get(id));
@@ -120,7 +144,14 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
             if let Some(b) = &options.bound {
                 b.offer(g);
             }
-            return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace, closest, &dead_ends);
+            return finish(
+                Outcome::Solved { plan, cost: g },
+                stats,
+                &registry,
+                &trace,
+                closest,
+                &dead_ends,
+            );
         }
         let wd = watchdog.check(stats.expanded, || {
             registry.bytes() + g_of.capacity() * 17 + open.capacity() * 16

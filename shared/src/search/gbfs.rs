@@ -67,7 +67,10 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
         let mut r = trace.result(task, outcome, stats);
         if options.keep_closest && !registry.is_empty() {
             r.closest = Some(registry.get(closest).to_vec());
-            r.dead_ends = dead_ends.iter().map(|&d| registry.get(d).to_vec()).collect();
+            r.dead_ends = dead_ends
+                .iter()
+                .map(|&d| registry.get(d).to_vec())
+                .collect();
         }
         r
     };
@@ -119,7 +122,14 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                     }
                     if task.is_goal(&current) {
                         let plan = extract_plan(task, &parent, &op, id);
-                        return finish(Outcome::Solved { plan, cost: g }, stats, &registry, &trace, closest, &dead_ends);
+                        return finish(
+                            Outcome::Solved { plan, cost: g },
+                            stats,
+                            &registry,
+                            &trace,
+                            closest,
+                            &dead_ends,
+                        );
                     }
                     if hv < best_h {
                         best_h = hv;
@@ -163,7 +173,16 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
         let _ = expand;
         // Pop the next entry from the less-used non-empty list.
         let choice = match (lists[0].is_empty(), lists[1].is_empty()) {
-            (true, true) => return finish(Outcome::Exhausted, stats, &registry, &trace, closest, &dead_ends),
+            (true, true) => {
+                return finish(
+                    Outcome::Exhausted,
+                    stats,
+                    &registry,
+                    &trace,
+                    closest,
+                    &dead_ends,
+                )
+            }
             (false, true) => 0,
             (true, false) => 1,
             (false, false) => usize::from(priority[1] < priority[0]),

@@ -125,7 +125,6 @@ pub fn run(a: ScaleArgs) -> Exit {
     }
 }
 
-
 fn ipc_instances(list: &str, shared: &Path) -> Result<Vec<Instance>, String> {
     let fd_bench = shared.join("benchmarks/ipc/downward-benchmarks");
     let classical = shared.join("benchmarks/ipc/classical-domains/classical");
@@ -189,7 +188,12 @@ fn compare(a: &ScaleArgs, shared: &Path, insts: &[Instance], config: &PlahxConfi
     groups.dedup();
     let mut summaries: Vec<Summary> = groups
         .iter()
-        .map(|g| summarise(g, &rows.iter().filter(|r| &r.group == g).collect::<Vec<_>>()))
+        .map(|g| {
+            summarise(
+                g,
+                &rows.iter().filter(|r| &r.group == g).collect::<Vec<_>>(),
+            )
+        })
         .collect();
     summaries.push(summarise("total", &rows.iter().collect::<Vec<_>>()));
     if a.json {
@@ -353,7 +357,15 @@ fn pop_scaling(a: &ScaleArgs, insts: &[Instance], base: &PlahxConfig) -> Exit {
     if !a.json {
         println!(
             "{:<12} {:<18} {:>6} {:>7} {:>8} {:>11} {:>6} {:>8} {:>11}",
-            "domain", "instance", "N_pop", "islands", "solved", "first plan", "cost", "CPU s", "source"
+            "domain",
+            "instance",
+            "N_pop",
+            "islands",
+            "solved",
+            "first plan",
+            "cost",
+            "CPU s",
+            "source"
         );
         for r in &rows {
             println!(
