@@ -6,7 +6,7 @@
 //! details the sweep's results do not carry yet (time to the first plan, LM-cut's bound);
 //! moving it onto the engine is the follow-up.
 
-use super::baselines::{run_baseline, shared_dir, thread_cpu_seconds};
+use super::baselines::{run_baseline, thread_cpu_seconds};
 use plahx_core::ground::ground;
 use plahx_core::heuristic::HeuristicKind;
 use plahx_core::pddl::load_task;
