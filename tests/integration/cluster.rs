@@ -295,7 +295,7 @@ fn a_worker_killed_mid_run_loses_nothing() {
     let config = write(
         c.dir.path(),
         "long.toml",
-        "population = 32\nislands = 4\nmigrate_every = 2\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n",
+        "population = 32\nislands = 4\nmigrate_every = 2\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\nstall_generations = 0\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n",
     );
     let mut watch = c
         .command()
@@ -575,7 +575,7 @@ fn a_job_survives_the_coordinators_death() {
     let config = write(
         c.dir.path(),
         "long.toml",
-        "population = 32\nislands = 4\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n",
+        "population = 32\nislands = 4\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\nstall_generations = 0\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n",
     );
     let args = [
         "plan",

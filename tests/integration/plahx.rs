@@ -183,12 +183,14 @@ fn config_files_and_flags_set_the_parameters() {
 fn no_fallback_measures_the_pure_method() {
     let dir = tempfile::tempdir().unwrap();
     let (d, p) = corridor(dir.path(), 14);
+    // The paper's method (random genomes, no guidance) in one generation.
     let pure = run(&[
         "plan",
         "-d",
         s(&d),
         "-p",
         s(&p),
+        "--paper",
         "--generations",
         "1",
         "--no-fallback",
@@ -204,6 +206,15 @@ fn no_fallback_measures_the_pure_method() {
         s(&d),
         "-p",
         s(&p),
+        // The same search with the fallback on (`--paper` turns it off).
+        "--seeding",
+        "random",
+        "--variation",
+        "paper",
+        "--local-search",
+        "astar",
+        "--effort",
+        "fixed",
         "--generations",
         "1",
         "--json",

@@ -29,7 +29,7 @@ pub enum MigrationMode {
 ///
 /// ```
 /// use plahx_core::plahx::{select_best, Fitness, Member};
-/// let m = |score| Member { genome: vec![score], fitness: Fitness { unsolved: true, score, subspace: 5 } };
+/// let m = |score| Member { genome: vec![score], fitness: Fitness { unsolved: true, score, subspace: 5 }, wanted: vec![] };
 /// let picked = select_best(&[m(9), m(2), m(5)], 2);
 /// assert_eq!(picked.iter().map(|x| x.genome[0]).collect::<Vec<_>>(), vec![2, 5]);
 /// ```
@@ -52,7 +52,7 @@ pub fn select_best(members: &[Member], count: usize) -> Vec<Migrant> {
 /// ```
 /// use plahx_core::plahx::{fair_replace, Fitness, Member, Migrant};
 /// let f = |score| Fitness { unsolved: true, score, subspace: 5 };
-/// let mut members = vec![Member { genome: vec![1], fitness: f(4) }, Member { genome: vec![2], fitness: f(8) }];
+/// let mut members = vec![Member { genome: vec![1], fitness: f(4), wanted: vec![] }, Member { genome: vec![2], fitness: f(8), wanted: vec![] }];
 /// let incoming = vec![Migrant { genome: vec![3], fitness: f(6) }, Migrant { genome: vec![4], fitness: f(9) }];
 /// assert_eq!(fair_replace(&mut members, incoming, 2), 1); // 6 beats 8; 9 beats nobody
 /// assert_eq!(members[1].genome, vec![3]);
