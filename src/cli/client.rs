@@ -68,6 +68,18 @@ pub fn submit(
     spec: v1::JobSpec,
     cancel: Arc<AtomicBool>,
 ) -> Result<ClusterResult, ClusterError> {
+    submit_as(url, token, spec, String::new(), cancel)
+}
+
+/// [`submit`] under a caller's job id (sweeps): a job the coordinator's journal has finished
+/// returns its journaled result instead of running again.
+pub fn submit_as(
+    url: &str,
+    token: Option<String>,
+    spec: v1::JobSpec,
+    job_id: String,
+    cancel: Arc<AtomicBool>,
+) -> Result<ClusterResult, ClusterError> {
     runtime().block_on(async move {
         let mut client = jobs_client(url, token)
             .await
@@ -75,7 +87,7 @@ pub fn submit(
         let mut stream = client
             .submit(v1::SubmitRequest {
                 spec: Some(spec),
-                job_id: String::new(),
+                job_id,
                 detach: false,
             })
             .await
@@ -166,32 +178,4 @@ fn bound_text(b: u32) -> String {
     } else {
         b.to_string()
     }
-}
-
-/// One event as a line of text (`plahx watch`).
-pub fn event_line(e: &v1::JobEvent) -> String {
-    let what = match &e.kind {
-        Some(Kind::Accepted(a)) => format!(
-            "accepted |A|={} |F|={} workers={}",
-            a.ground_actions,
-            a.ground_facts,
-            a.workers.join(",")
-        ),
-        Some(Kind::Generation(g)) => format!(
-            "generation {} f_global={} archive={}",
-            g.generation,
-            bound_text(g.f_global),
-            g.archive
-        ),
-        Some(Kind::Plan(p)) => format!(
-            "plan cost={} island={} generation={}",
-            p.cost, p.island, p.generation
-        ),
-        Some(Kind::Worker(w)) => format!("worker {} {} {}", w.worker, w.change, w.detail),
-        Some(Kind::Result(r)) if r.error.is_empty() => "finished".to_string(),
-        Some(Kind::Result(r)) => format!("failed: {}", r.error),
-        None => "?".into(),
-    };
-    let job = if e.job_id.is_empty() { "-" } else { &e.job_id };
-    format!("{:>9.3}s {job} {what}", e.seconds)
 }

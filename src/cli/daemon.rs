@@ -47,6 +47,11 @@ pub struct CoordinatorArgs {
     /// A name for this cluster (zenoh keys, logs).
     #[arg(long, default_value = "plahx", value_name = "NAME")]
     cluster: String,
+    /// Serve zenoh membership (workers' liveliness tokens) and run events on this address
+    /// (a zenoh router; port 0 picks a free one); `plahx watch zenoh/ADDR` follows them.
+    /// Off when absent.
+    #[arg(long, value_name = "ADDR")]
+    zenoh: Option<SocketAddr>,
 }
 
 #[derive(Args, Debug)]
@@ -71,6 +76,10 @@ pub struct WorkerArgs {
     /// A name for logs and reports [default: the process id].
     #[arg(long, value_name = "NAME")]
     name: Option<String>,
+    /// Fast Downward's driver for fd-* jobs [default: $FAST_DOWNWARD, else the
+    /// up-fast-downward Python package].
+    #[arg(long, value_name = "PATH")]
+    fast_downward: Option<PathBuf>,
 }
 
 fn token(file: &Option<PathBuf>) -> Result<Option<String>, Exit> {
@@ -127,6 +136,7 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         shm: !a.no_shm,
         shm_prefix: a.shm_prefix,
         cluster: a.cluster,
+        zenoh_listen: a.zenoh,
         ..CoordinatorOptions::default()
     };
     match runtime().block_on(plahx_coordinator::serve(options, stop_signal())) {
@@ -142,6 +152,14 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
 }
 
 pub fn worker(a: WorkerArgs) -> Exit {
+    if let Some(fd) = &a.fast_downward {
+        if !fd.is_file() {
+            eprintln!("error: --fast-downward {}: no such file", fd.display());
+            return Exit::InputError;
+        }
+        // Read by the job threads (plahx_worker::fast_downward::locate); set before any start.
+        std::env::set_var("FAST_DOWNWARD", fd);
+    }
     let token = match token(&a.token_file) {
         Ok(t) => t,
         Err(e) => return e,

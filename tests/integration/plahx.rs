@@ -183,12 +183,14 @@ fn config_files_and_flags_set_the_parameters() {
 fn no_fallback_measures_the_pure_method() {
     let dir = tempfile::tempdir().unwrap();
     let (d, p) = corridor(dir.path(), 14);
+    // The paper's method (random genomes, no guidance) in one generation.
     let pure = run(&[
         "plan",
         "-d",
         s(&d),
         "-p",
         s(&p),
+        "--paper",
         "--generations",
         "1",
         "--no-fallback",
@@ -204,6 +206,15 @@ fn no_fallback_measures_the_pure_method() {
         s(&d),
         "-p",
         s(&p),
+        // The same search with the fallback on (`--paper` turns it off).
+        "--seeding",
+        "random",
+        "--variation",
+        "paper",
+        "--local-search",
+        "astar",
+        "--effort",
+        "fixed",
         "--generations",
         "1",
         "--json",
@@ -329,8 +340,10 @@ fn the_sweep_writes_tables_and_a_figure() {
         assert!((0.0..=1.0).contains(&rate));
         assert_eq!(c["solved"].as_f64().unwrap() / 3.0, rate);
     }
-    let svg = std::fs::read_to_string(out_dir.join("sweep.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("N_pop") && svg.contains("l_max"));
+    let svg = std::fs::read_to_string(out_dir.join("fig-population.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("N_pop"));
+    let svg = std::fs::read_to_string(out_dir.join("fig-max_subspace.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("l_max"));
     assert_eq!(
         std::fs::read_to_string(out_dir.join("sweep.jsonl"))
             .unwrap()

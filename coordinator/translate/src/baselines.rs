@@ -7,7 +7,7 @@
 //!   domain.
 //! - **ISR-LLM.** The model writes *both* the domain and the problem: the prompt gives the
 //!   domain's description in words (its header comment) and k demonstrations (u_i, domain file
-//!   + problem file), and a validator's feedback goes back to the model for up to
+//!   and problem file), and a validator's feedback goes back to the model for up to
 //!   [`ISR_ROUNDS`] self-refinement rounds (parse and check errors of either file, and the
 //!   planner's failure), as the ISR-LLM paper's translator does. Then the generated model is
 //!   planned, and its domain is compared with the predefined one.

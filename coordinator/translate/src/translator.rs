@@ -122,6 +122,9 @@ impl Translation {
     }
 }
 
+/// Judges a checked task (the planner); `Err(feedback)` fails the round.
+pub type Verifier<'v> = dyn FnMut(&LiftedTask) -> Result<(), String> + 'v;
+
 /// What to translate, with the optional parts a benchmark or the planner supplies.
 pub struct TranslateRequest<'a> {
     /// The target domain.
@@ -138,7 +141,7 @@ pub struct TranslateRequest<'a> {
     pub fewer_facts: Option<bool>,
     /// Judges a checked task (the planner): `Err(feedback)` makes the round fail as
     /// plan-invalid and, with rounds left, sends the feedback back to the model.
-    pub verifier: Option<&'a mut dyn FnMut(&LiftedTask) -> Result<(), String>>,
+    pub verifier: Option<&'a mut Verifier<'a>>,
 }
 
 /// A completion with its context-budget verdict.
@@ -553,7 +556,7 @@ fn judge_z<'v>(
     domain: &TargetDomain,
     answer: &Answer,
     completion: Option<&FactCompletion>,
-    verifier: Option<&mut (dyn FnMut(&LiftedTask) -> Result<(), String> + 'v)>,
+    verifier: Option<&mut Verifier<'v>>,
 ) -> (Attempt, Option<LiftedTask>) {
     let c = &answer.completion;
     let src = extract::region(&c.text, Form::Sections);

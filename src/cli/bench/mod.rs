@@ -8,6 +8,8 @@ mod generate;
 mod ground;
 mod import;
 mod planners;
+mod scale;
+mod scale_runs;
 mod svg;
 mod sweep;
 mod translate;
@@ -36,6 +38,10 @@ enum BenchCommand {
     /// Ground actions with and without mutex pruning, its CPU-time ratio, and Fast Downward's
     /// translator operator counts beside them (needs ../shared).
     Ground(ground::GroundBenchArgs),
+    /// PLAHX's default on IPC instances larger than the paper's beside lama-first,
+    /// astar(ff()) and our GBFS (coverage, population share, lengths, CPU ratio), or with
+    /// --pop the N_pop scaling experiment (needs ../shared/tools).
+    Scale(scale::ScaleArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),
     /// The translation stage: PLAHX and the LLM baselines (LLM-P-FD, LLM-P-FF, ISR-LLM) on
@@ -55,6 +61,7 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::Ground(a) => ground::run(a),
         BenchCommand::Planners(a) => planners::run(a),
         BenchCommand::Translate(a) => translate::run(*a),
+        BenchCommand::Scale(a) => scale::run(a),
         BenchCommand::Cluster(a) => cluster::run(a),
     }
 }

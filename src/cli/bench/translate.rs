@@ -357,7 +357,7 @@ fn switch_values(flag: &str, values: &[String]) -> Result<Vec<bool>, String> {
 
 fn progress(method: &str, domain: &str, done: usize, total: usize, class: OutcomeClass) {
     tracing::info!("{method} {domain} {done}/{total}: {class}");
-    if done == total || done % 10 == 0 {
+    if done == total || done.is_multiple_of(10) {
         eprintln!("  {method:<16} {domain:<14} {done:>3}/{total}");
     }
 }
@@ -445,7 +445,7 @@ fn run_llm_p(
         progress(
             "llm-p",
             &bench.domain.name,
-            out.len() / 2usize.max(1),
+            out.len() / 2,
             bench.instances.len(),
             out.last().map_or(OutcomeClass::SyntaxError, |r| r.class),
         );
