@@ -15,7 +15,8 @@
 use super::registry::StateRegistry;
 use super::successor::SuccessorGenerator;
 use super::{
-    extract_plan, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask, Trace, Watchdog,
+    extract_plan, Found, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask, Trace,
+    Watchdog,
 };
 use crate::heuristic::Heuristic;
 use std::cmp::Reverse;
@@ -74,22 +75,17 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     let mut closest: u32 = 0;
     let mut dead_ends: Vec<u32> = Vec::new();
     let finish = |outcome: Outcome,
-                  mut stats: SearchStats,
+                  stats: SearchStats,
                   registry: &StateRegistry,
                   trace: &Trace,
                   closest: u32,
                   dead_ends: &[u32]| {
-        stats.registered_states = registry.len();
-        stats.seconds = started.elapsed().as_secs_f64();
-        let mut r = trace.result(task, outcome, stats);
-        if options.keep_closest && !registry.is_empty() {
-            r.closest = Some(registry.get(closest).to_vec());
-            r.dead_ends = dead_ends
-                .iter()
-                .map(|&d| registry.get(d).to_vec())
-                .collect();
-        }
-        r
+        let found = Found {
+            registry,
+            closest,
+            dead_ends,
+        };
+        trace.finish(task, outcome, stats, started, options.keep_closest, found)
     };
     let Some(h0) = h0 else {
         stats.dead_ends += 1;

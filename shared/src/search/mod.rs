@@ -226,6 +226,14 @@ pub(crate) fn extract_plan(task: &SearchTask, parent: &[u32], op: &[u32], goal: 
 }
 
 /// What a search remembers about the actions it used.
+/// What a finished search hands [`Trace::finish`]: its states, the first of lowest finite h,
+/// and the dead ends.
+pub(crate) struct Found<'a> {
+    pub registry: &'a registry::StateRegistry,
+    pub closest: u32,
+    pub dead_ends: &'a [u32],
+}
+
 pub(crate) struct Trace {
     pub(crate) applied: ActionSet,
     expanded_ops: Option<ActionSet>,
@@ -244,6 +252,32 @@ impl Trace {
         if let Some(e) = &mut self.expanded_ops {
             e.insert(local_action);
         }
+    }
+
+    /// [`Trace::result`] with the registry's size and the elapsed time in the stats and, with
+    /// `keep_closest`, the closest state and the dead ends the search met (subspace growth
+    /// reads them).
+    pub(crate) fn finish(
+        &self,
+        task: &SearchTask,
+        outcome: Outcome,
+        mut stats: SearchStats,
+        started: std::time::Instant,
+        keep_closest: bool,
+        found: Found<'_>,
+    ) -> SearchResult {
+        stats.registered_states = found.registry.len();
+        stats.seconds = started.elapsed().as_secs_f64();
+        let mut r = self.result(task, outcome, stats);
+        if keep_closest && !found.registry.is_empty() {
+            r.closest = Some(found.registry.get(found.closest).to_vec());
+            r.dead_ends = found
+                .dead_ends
+                .iter()
+                .map(|&d| found.registry.get(d).to_vec())
+                .collect();
+        }
+        r
     }
 
     pub(crate) fn result(
