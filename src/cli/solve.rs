@@ -5,6 +5,7 @@
 
 use super::llm::LlmFlags;
 use super::plan::PlahxFlags;
+use super::translate::TaskArgs;
 use super::{interrupt_flag, Exit, EXIT_CODES_HELP};
 use clap::Args;
 use plahx_core::plahx::RunLimits;
@@ -19,18 +20,8 @@ use std::time::Duration;
 #[derive(Args, Debug)]
 #[command(after_help = EXIT_CODES_HELP)]
 pub struct SolveArgs {
-    /// blocks, hanoi, grippers, rearrangement, or a PDDL domain file.
-    #[arg(long, short = 'd')]
-    pub domain: String,
-    /// The task in words (`-` reads standard input).
-    #[arg(required_unless_present = "task_file")]
-    pub text: Option<String>,
-    /// Read the task from a file (e.g. a benchmark's task.txt).
-    #[arg(long, value_name = "FILE", conflicts_with = "text")]
-    pub task_file: Option<PathBuf>,
-    /// Demonstrations from a benchmark directory (needed for a domain file).
-    #[arg(long, value_name = "DIR")]
-    pub examples: Option<PathBuf>,
+    #[command(flatten)]
+    pub task: TaskArgs,
     /// Planner time limit in seconds.
     #[arg(long, value_name = "S")]
     pub time_limit: Option<f64>,
@@ -83,14 +74,14 @@ pub fn translator(llm: &LlmFlags, config_file: Option<&PathBuf>) -> Result<Trans
 }
 
 pub fn run(a: SolveArgs) -> Exit {
-    let text = match task_text(&a.text, &a.task_file) {
+    let text = match task_text(&a.task.text, &a.task.task_file) {
         Ok(t) => t,
         Err(e) => {
             eprintln!("error: {e}");
             return Exit::InputError;
         }
     };
-    let domain = match TargetDomain::resolve(&a.domain) {
+    let domain = match TargetDomain::resolve(&a.task.domain) {
         Ok(d) => d,
         Err(e) => return error_exit(&e),
     };
@@ -112,7 +103,7 @@ pub fn run(a: SolveArgs) -> Exit {
             cancel: Some(interrupt_flag()),
         },
     };
-    let report = match &a.examples {
+    let report = match &a.task.examples {
         Some(dir) => {
             let shots = match plahx_translate::demos::from_dir(
                 dir,

@@ -8,9 +8,10 @@ use clap::Args;
 use plahx_translate::{TargetDomain, TranslateRequest};
 use std::path::PathBuf;
 
+/// The task both `plahx translate` and `plahx solve` read: its domain, its words, and where
+/// the demonstrations come from.
 #[derive(Args, Debug)]
-#[command(after_help = EXIT_CODES_HELP)]
-pub struct TranslateArgs {
+pub struct TaskArgs {
     /// blocks, hanoi, grippers, rearrangement, or a PDDL domain file.
     #[arg(long, short = 'd')]
     pub domain: String,
@@ -23,6 +24,13 @@ pub struct TranslateArgs {
     /// Demonstrations from a benchmark directory (needed for a domain file).
     #[arg(long, value_name = "DIR")]
     pub examples: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+#[command(after_help = EXIT_CODES_HELP)]
+pub struct TranslateArgs {
+    #[command(flatten)]
+    pub task: TaskArgs,
     /// TOML file with translation keys (`llm`, `shots`, `context`, …).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -34,14 +42,14 @@ pub struct TranslateArgs {
 }
 
 pub fn run(a: TranslateArgs) -> Exit {
-    let text = match task_text(&a.text, &a.task_file) {
+    let text = match task_text(&a.task.text, &a.task.task_file) {
         Ok(t) => t,
         Err(e) => {
             eprintln!("error: {e}");
             return Exit::InputError;
         }
     };
-    let domain = match TargetDomain::resolve(&a.domain) {
+    let domain = match TargetDomain::resolve(&a.task.domain) {
         Ok(d) => d,
         Err(e) => return error_exit(&e),
     };
@@ -49,7 +57,7 @@ pub fn run(a: TranslateArgs) -> Exit {
         Ok(t) => t,
         Err(e) => return e,
     };
-    let shots = match &a.examples {
+    let shots = match &a.task.examples {
         Some(dir) => {
             match plahx_translate::demos::from_dir(
                 dir,
