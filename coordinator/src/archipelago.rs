@@ -11,9 +11,11 @@
 //! Placement: islands go, in id order, to the live worker with the fewest islands per thread
 //! (ties to the older worker).
 
-use crate::registry::{Outbox, WorkerEntry};
+use crate::registry::{Outbox, Transport, WorkerEntry};
 use crate::state::{JobInput, Shared};
-use plahx_core::plahx::{Archipelago, GenerationStep, IslandId, IslandReport, Mailbox, PlahxError};
+use plahx_core::plahx::{
+    Archipelago, GenerationStep, IslandId, IslandReport, Mailbox, OutputSignal, PlahxError,
+};
 use plahx_proto::convert::step_to_wire;
 use plahx_proto::v1::{self, coordinator_message::Body};
 use prost::Message;
@@ -35,13 +37,45 @@ pub struct ClusterStats {
     pub messages_received: u64,
     pub bytes_sent: u64,
     pub bytes_received: u64,
+    /// Generation messages by the channel that carried them: with transport shm, a frame
+    /// shared memory refused (too large, queue full) falls back to gRPC.
+    pub frames: FrameCounts,
     /// Seconds the driver waited at generation barriers.
     pub barrier_wait_seconds: f64,
     /// Seconds workers reported busy in generations (summed over workers).
     pub worker_busy_seconds: f64,
+    /// Milliseconds from the `StepDone` that carried a cheaper plan reaching the coordinator
+    /// to the lowered bound leaving for each other worker (in lockstep, the rest of the
+    /// barrier plus the driver's step), one sample per improvement and other worker.
+    pub bound_propagation_ms: Vec<f64>,
     pub workers_lost: Vec<String>,
     /// Islands restored on another worker after a loss.
     pub islands_moved: u32,
+}
+
+/// Generation messages (`Step` sent, `StepDone` received) per channel.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct FrameCounts {
+    pub steps_shm: u64,
+    pub steps_grpc: u64,
+    pub done_shm: u64,
+    pub done_grpc: u64,
+}
+
+impl FrameCounts {
+    fn sent(&mut self, via: Transport) {
+        match via {
+            Transport::Shm => self.steps_shm += 1,
+            Transport::Grpc => self.steps_grpc += 1,
+        }
+    }
+
+    fn received(&mut self, via: Transport) {
+        match via {
+            Transport::Shm => self.done_shm += 1,
+            Transport::Grpc => self.done_grpc += 1,
+        }
+    }
 }
 
 /// A job's islands on the cluster's workers.
@@ -60,6 +94,9 @@ pub struct ClusterArchipelago {
     names: BTreeMap<String, String>,
     /// The workers this job may place islands on (claimed for it; grows after a loss).
     allowed: BTreeSet<String>,
+    /// The first report of the current generation that claims a plan under the step's
+    /// bound: when it arrived, its worker and the claimed cost.
+    improvement: Option<(Instant, String, u32)>,
     pub stats: ClusterStats,
 }
 
@@ -89,6 +126,7 @@ impl ClusterArchipelago {
             snapshots: BTreeMap::new(),
             names: BTreeMap::new(),
             allowed: workers.into_iter().collect(),
+            improvement: None,
             stats: ClusterStats::default(),
         };
         let islands: Vec<IslandId> = (0..a.sizes.len() as IslandId).collect();
@@ -242,7 +280,9 @@ impl ClusterArchipelago {
             .collect();
         let wire = step_to_wire(&self.job, step, islands, mine);
         self.count_sent(wire.encoded_len());
-        outbox.data(Body::Step(wire));
+        if let Some(via) = outbox.data(Body::Step(wire)) {
+            self.stats.frames.sent(via);
+        }
     }
 
     fn islands_of(&self, worker: &str) -> Vec<IslandId> {
@@ -321,15 +361,36 @@ impl ClusterArchipelago {
         out.into_values().collect()
     }
 
+    /// Remembers the first report of this generation that claims a plan under `bound` (the
+    /// driver archives it only if it validates: propagation is counted when a later step
+    /// carries a bound at or below the claim).
+    fn note_improvement(&mut self, worker: &str, report: &IslandReport, bound: u32) {
+        if self.improvement.is_some() {
+            return;
+        }
+        let best = report
+            .outputs
+            .iter()
+            .filter_map(|o| match o {
+                OutputSignal::PlanFound { cost, .. } if *cost < bound => Some(*cost),
+                _ => None,
+            })
+            .min();
+        if let Some(cost) = best {
+            self.improvement = Some((Instant::now(), worker.to_string(), cost));
+        }
+    }
+
     /// Takes one worker's `StepDone` into the barrier; false if it was not acceptable.
     fn take_done(
         &mut self,
         worker: &str,
         done: v1::StepDone,
-        generation: u32,
+        step: &GenerationStep,
         pending: &mut BTreeSet<IslandId>,
         reports: &mut BTreeMap<IslandId, IslandReport>,
     ) -> bool {
+        let generation = step.generation;
         if done.generation != generation {
             tracing::debug!(
                 worker,
@@ -356,6 +417,7 @@ impl ClusterArchipelago {
             }
             match IslandReport::try_from(r) {
                 Ok(r) if r.generation == generation => {
+                    self.note_improvement(worker, &r, step.bound);
                     pending.remove(&island);
                     reports.insert(island, r);
                 }
@@ -392,8 +454,15 @@ impl Archipelago for ClusterArchipelago {
         for (&i, w) in &self.placement {
             by_worker.entry(w.clone()).or_default().push(i);
         }
+        let improvement = self.improvement.take();
         for (w, ids) in &by_worker {
             self.send_step(w, ids, step, &mail);
+            if let Some((arrived, finder, cost)) = &improvement {
+                if w != finder && step.bound <= *cost {
+                    let ms = arrived.elapsed().as_secs_f64() * 1e3;
+                    self.stats.bound_propagation_ms.push(ms);
+                }
+            }
         }
         let mut pending: BTreeSet<IslandId> = self.island_ids().into_iter().collect();
         let mut reports: BTreeMap<IslandId, IslandReport> = BTreeMap::new();
@@ -413,8 +482,9 @@ impl Archipelago for ClusterArchipelago {
                 }
             };
             match input {
-                JobInput::StepDone { worker, done } => {
-                    if !self.take_done(&worker, done, step.generation, &mut pending, &mut reports) {
+                JobInput::StepDone { worker, done, via } => {
+                    self.stats.frames.received(via);
+                    if !self.take_done(&worker, done, step, &mut pending, &mut reports) {
                         // A worker that sends garbage is not trusted with islands any more.
                         self.shared.worker_lost(&worker, "sent a malformed report");
                     }

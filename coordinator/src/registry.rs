@@ -66,8 +66,8 @@ impl Outbox {
     }
 
     /// Sends a generation message over the worker's data transport (gRPC when shared
-    /// memory cannot take it).
-    pub fn data(&self, body: v1::coordinator_message::Body) -> bool {
+    /// memory cannot take it); says which channel took it, `None` if the stream is gone.
+    pub fn data(&self, body: v1::coordinator_message::Body) -> Option<Transport> {
         // The lock spans numbering and sending, so numbers leave in order on each channel.
         let mut sequence = self.sequence.lock().unwrap_or_else(|p| p.into_inner());
         *sequence += 1;
@@ -77,13 +77,13 @@ impl Outbox {
         };
         if let Some(shm) = &self.shm {
             match shm.send(prost::Message::encode_to_vec(&msg)) {
-                Ok(()) => return true,
+                Ok(()) => return Some(Transport::Shm),
                 Err((_, e)) => {
                     tracing::debug!("shared memory refused a frame, sent over gRPC: {e}")
                 }
             }
         }
-        self.grpc.send(Ok(msg)).is_ok()
+        self.grpc.send(Ok(msg)).is_ok().then_some(Transport::Grpc)
     }
 }
 

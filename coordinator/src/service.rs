@@ -131,7 +131,7 @@ impl Cluster for ClusterService {
         tokio::spawn(async move {
             let why = loop {
                 match inbound.message().await {
-                    Ok(Some(msg)) => handle(&shared, &id, msg),
+                    Ok(Some(msg)) => handle(&shared, &id, msg, Transport::Grpc),
                     Ok(None) => break "it left".to_string(),
                     Err(e) => break format!("its stream failed: {}", e.message()),
                 }
@@ -142,8 +142,8 @@ impl Cluster for ClusterService {
     }
 }
 
-/// One message from a worker (over gRPC, or decoded from shared memory).
-pub fn handle(shared: &Shared, worker: &str, msg: v1::WorkerMessage) {
+/// One message from a worker, over gRPC or decoded from shared memory (`via`).
+pub fn handle(shared: &Shared, worker: &str, msg: v1::WorkerMessage, via: Transport) {
     shared.registry().touch(worker);
     match msg.body {
         Some(W::StepDone(done)) => {
@@ -153,6 +153,7 @@ pub fn handle(shared: &Shared, worker: &str, msg: v1::WorkerMessage) {
                 JobInput::StepDone {
                     worker: worker.into(),
                     done,
+                    via,
                 },
             );
         }

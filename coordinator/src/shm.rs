@@ -83,7 +83,7 @@ pub fn open(shared: &Arc<Shared>, worker: &str) -> Result<Arc<ShmOut>, String> {
                 _ = &mut stop_rx => break,
                 frame = frames.recv() => match frame {
                     Some(Ok(bytes)) => match <v1::WorkerMessage as prost::Message>::decode(bytes.as_slice()) {
-                        Ok(msg) => crate::service::handle(&shared, &worker, msg),
+                        Ok(msg) => crate::service::handle(&shared, &worker, msg, crate::registry::Transport::Shm),
                         Err(e) => tracing::warn!(%worker, "undecodable shared-memory frame: {e}"),
                     },
                     Some(Err(e)) => tracing::warn!(%worker, "shared memory: {e}"),

@@ -22,6 +22,8 @@ pub enum JobInput {
     StepDone {
         worker: String,
         done: v1::StepDone,
+        /// The channel it came over.
+        via: crate::registry::Transport,
     },
     JobDone {
         worker: String,

@@ -272,6 +272,22 @@ fn two_workers_give_the_in_process_run(transport: &str) {
         assert_eq!(cluster["cluster"]["transport"][w], transport);
     }
     assert!(cluster["cluster"]["bytes_sent"].as_u64().unwrap() > 0);
+    // Every generation message is counted on the channel that carried it.
+    let frames = &cluster["cluster"]["frames"];
+    let count = |k: &str| {
+        frames[k]
+            .as_u64()
+            .unwrap_or_else(|| panic!("frames.{k}: {frames}"))
+    };
+    if transport == "shm" {
+        assert!(count("steps_shm") > 0 && count("done_shm") > 0, "{frames}");
+    } else {
+        assert_eq!((count("steps_shm"), count("done_shm")), (0, 0), "{frames}");
+        assert!(
+            count("steps_grpc") > 0 && count("done_grpc") > 0,
+            "{frames}"
+        );
+    }
     check_valid(&d, &p, &cluster, c.dir.path());
     assert_eq!(outcome(&cluster), outcome(&in_process(&config, &d, &p)));
 }
