@@ -159,10 +159,13 @@ pub async fn serve(
         tracing::info!(job = %id, "resuming a job the previous coordinator did not finish");
         let _ = shared.submit(&id, spec.into(), false);
     }
+    let grpc = plahx_proto::grpc::GrpcOptions::default();
     let server = tonic::transport::Server::builder()
-        .tcp_nodelay(true)
         .http2_keepalive_interval(Some(Duration::from_secs(5)))
         .http2_keepalive_timeout(Some(Duration::from_secs(10)))
+        .initial_stream_window_size(grpc.stream_window_bytes)
+        .initial_connection_window_size(grpc.connection_window_bytes)
+        .max_frame_size(grpc.max_frame_bytes)
         .add_service(InterceptedService::new(cluster, token.clone()))
         .add_service(InterceptedService::new(jobs, token));
     tracing::info!(%bound, "coordinator listening");
@@ -172,7 +175,10 @@ pub async fn serve(
             source,
         })?;
     }
-    let incoming = tokio_stream::wrappers::TcpListenerStream::new(listener);
+    // TCP_NODELAY on every accepted socket (the builder's `tcp_nodelay` applies only to
+    // listeners tonic binds itself): without it, Nagle holds a job's small result frames until
+    // the client's delayed ACK, about 40 ms per job.
+    let incoming = tonic::transport::server::TcpIncoming::from(listener).with_nodelay(Some(true));
     let served = server
         .serve_with_incoming_shutdown(incoming, shutdown)
         .await;

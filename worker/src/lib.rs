@@ -103,6 +103,7 @@ impl tonic::service::Interceptor for AddToken {
 
 /// A gRPC channel to `url` with the cluster's transport settings.
 pub async fn connect(url: &str) -> Result<Channel, SessionError> {
+    let grpc = plahx_proto::grpc::GrpcOptions::default();
     Endpoint::from_shared(url.to_string())
         .map_err(|_| SessionError::Url(url.to_string()))?
         .connect_timeout(Duration::from_secs(3))
@@ -110,6 +111,9 @@ pub async fn connect(url: &str) -> Result<Channel, SessionError> {
         .http2_keep_alive_interval(Duration::from_secs(5))
         .keep_alive_timeout(Duration::from_secs(10))
         .keep_alive_while_idle(true)
+        .initial_stream_window_size(grpc.stream_window_bytes)
+        .initial_connection_window_size(grpc.connection_window_bytes)
+        .max_frame_size(grpc.max_frame_bytes)
         .connect()
         .await
         .map_err(|source| SessionError::Connect {

@@ -40,12 +40,15 @@ pub struct GrpcOptions {
     pub stream_window_bytes: u32,
     /// HTTP/2 flow-control window of a whole connection, in bytes.
     pub connection_window_bytes: u32,
+    /// Largest HTTP/2 DATA frame each end accepts, in bytes. h2's default (16 KiB) cuts a
+    /// 64 KiB message into five frames, each its own write and wake-up.
+    pub max_frame_bytes: u32,
 }
 
 impl Default for GrpcOptions {
     /// 10 s keepalive with a 5 s timeout; 64 MiB messages (a ground task of a large IPC
     /// instance is tens of MiB of JSON); 5 s to connect; 2 MiB stream and 8 MiB connection
-    /// windows.
+    /// windows; 1 MiB frames.
     fn default() -> Self {
         GrpcOptions {
             keepalive_interval: Duration::from_secs(10),
@@ -54,6 +57,7 @@ impl Default for GrpcOptions {
             connect_timeout: Duration::from_secs(5),
             stream_window_bytes: 2 << 20,
             connection_window_bytes: 8 << 20,
+            max_frame_bytes: 1 << 20,
         }
     }
 }
@@ -73,6 +77,7 @@ pub fn server(options: &GrpcOptions, check: TokenCheck) -> AuthServer {
         .http2_keepalive_timeout(Some(options.keepalive_timeout))
         .initial_stream_window_size(options.stream_window_bytes)
         .initial_connection_window_size(options.connection_window_bytes)
+        .max_frame_size(options.max_frame_bytes)
         .layer(InterceptorLayer::new(check))
 }
 
@@ -90,5 +95,6 @@ pub fn endpoint(url: &str, options: &GrpcOptions) -> Result<Endpoint, tonic::tra
         .keep_alive_timeout(options.keepalive_timeout)
         .keep_alive_while_idle(true)
         .initial_stream_window_size(options.stream_window_bytes)
-        .initial_connection_window_size(options.connection_window_bytes))
+        .initial_connection_window_size(options.connection_window_bytes)
+        .max_frame_size(options.max_frame_bytes))
 }
