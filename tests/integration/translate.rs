@@ -314,3 +314,46 @@ fn solve_with_the_small_embedded_default_reports_its_failure_class() {
         }
     }
 }
+
+#[test]
+fn bench_translate_with_the_oracle_writes_its_tables_and_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bench = tmp.path().join("bench-blocks");
+    let o = plahx_in(tmp.path())
+        .args([
+            "bench", "generate", "--domain", "blocks", "--count", "3", "--out",
+        ])
+        .arg(&bench)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = tmp.path().join("tr");
+    let o = plahx_in(tmp.path())
+        .args([
+            "bench",
+            "translate",
+            "--methods",
+            "plahx",
+            "--llm",
+            "oracle",
+            "--count",
+            "3",
+        ])
+        .arg("--bench")
+        .arg(&bench)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let table = std::fs::read_to_string(out.join("table1_success.md")).unwrap();
+    assert!(
+        table.contains("100"),
+        "the oracle's Z always plans: {table}"
+    );
+    // Fig. 2 is drawn by plotters, as an SVG and a PNG.
+    let svg = std::fs::read_to_string(out.join("fig2_outcomes.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("success"), "{svg}");
+    let png = std::fs::read(out.join("fig2_outcomes.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}

@@ -10,7 +10,6 @@ mod import;
 mod planners;
 mod scale;
 mod scale_runs;
-mod svg;
 mod sweep;
 mod translate;
 

@@ -13,12 +13,13 @@
 //!   domain-drift check.
 //!
 //! Every plan is judged by our validator on the ground-truth problem. Output in `--out`:
-//! `results.jsonl`, `table1_success.md`, `table2_tokens.md`, `fig2_outcomes.{md,svg}`,
-//! `tokens_vs_k.{md,svg}`, `speed.md`, and `README.md` with the command line.
+//! `results.jsonl`, `table1_success.md`, `table2_tokens.md`, `fig2_outcomes.{md,svg,png}`,
+//! `tokens_vs_k.{md,svg,png}`, `speed.md`, and `README.md` with the command line.
 
 use super::baselines::{locate_fast_downward, run_fast_downward, FastDownward, FdConfig};
-use super::svg;
 use crate::cli::llm::LlmFlags;
+use crate::cli::report::plots::{self, Bar, Figure, Panel};
+use crate::cli::report::stats::{Interval, Series};
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::abstraction::{self, Abstraction};
@@ -672,7 +673,7 @@ fn table2(records: &[Record]) -> String {
     s
 }
 
-fn fig2(records: &[Record]) -> (String, String) {
+fn fig2(records: &[Record]) -> (String, Vec<Bar>) {
     let methods = methods_in(records);
     let mut md =
         String::from("# Fig. 2: outcome classes (final class, % of tasks)\n\n| domain | method |");
@@ -698,7 +699,7 @@ fn fig2(records: &[Record]) -> (String, String) {
                 let _ = write!(md, " {} |", pct(c, sel.len()));
             }
             md.push('\n');
-            bars.push(svg::Bar {
+            bars.push(Bar {
                 label: format!("{d} · {m}"),
                 parts: counts
                     .iter()
@@ -707,15 +708,15 @@ fn fig2(records: &[Record]) -> (String, String) {
             });
         }
     }
-    let names: Vec<String> = OutcomeClass::ALL.iter().map(|c| c.to_string()).collect();
-    (
-        md,
-        svg::stacked_bars("Outcome classes per domain and method", &names, &bars),
-    )
+    (md, bars)
 }
 
 /// Mean t(𝒫) against k for each method, counted with the backend's tokenizer.
-fn k_sweep(t: &Translator, benches: &[Bench], n: usize) -> Result<(String, String), String> {
+fn k_sweep(
+    t: &Translator,
+    benches: &[Bench],
+    n: usize,
+) -> Result<(String, Option<Figure>), String> {
     let mut md = String::from(
         "# Token use against k\n\nMean t(prompt) in tokens of the first-round prompt, counted \
          with the backend's tokenizer (no model answers).\n\n| domain | method |",
@@ -744,27 +745,34 @@ fn k_sweep(t: &Translator, benches: &[Bench], n: usize) -> Result<(String, Strin
                     };
                     match t.count_tokens(&p).map_err(|e| e.to_string())? {
                         Some(c) => v.push(c as f64),
-                        None => return Ok(("# Token use against k\n\nThis backend cannot count tokens before answering.\n".into(), String::new())),
+                        None => return Ok(("# Token use against k\n\nThis backend cannot count tokens before answering.\n".into(), None)),
                     }
                 }
-                let m = mean(v.into_iter()).unwrap_or(0.0);
+                let tokens = Interval::of(&v);
+                let m = tokens.as_ref().map_or(0.0, |i| i.mean);
                 let _ = write!(md, " {m:.0} |");
-                points.push((k as f64, m));
+                points.extend(tokens.map(|i| (k.to_string(), i)));
             }
             md.push('\n');
-            series.push(svg::Series {
-                label: method.into(),
+            series.push(Series {
+                group: method.into(),
                 points,
             });
         }
-        panels.push(svg::Panel {
+        panels.push(Panel {
             title: b.domain.name.clone(),
-            x_label: "k (demonstrations)".into(),
             y_label: "mean prompt tokens".into(),
             series,
         });
     }
-    Ok((md, svg::render(&panels)))
+    let figure = Figure {
+        title: "Prompt tokens against k".into(),
+        x_label: "k (demonstrations)".into(),
+        categories: (1..=6).map(|k| k.to_string()).collect(),
+        columns: panels.len().clamp(1, 2),
+        panels,
+    };
+    Ok((md, Some(figure)))
 }
 
 fn speed_of(records: &[Record]) -> String {
@@ -998,14 +1006,20 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
     write("results.jsonl", &jsonl)?;
     write("table1_success.md", &table1(&records, repair))?;
     write("table2_tokens.md", &table2(&records))?;
-    let (f2md, f2svg) = fig2(&records);
+    let (f2md, bars) = fig2(&records);
     write("fig2_outcomes.md", &f2md)?;
-    write("fig2_outcomes.svg", &f2svg)?;
+    let classes: Vec<String> = OutcomeClass::ALL.iter().map(|c| c.to_string()).collect();
+    plots::write_stacked_bars(
+        "Outcome classes per domain and method",
+        &classes,
+        &bars,
+        &a.out.join("fig2_outcomes"),
+    )?;
     if a.k_sweep > 0 && !oracle {
-        let (md, svg) = k_sweep(&translator, &benches, a.k_sweep)?;
+        let (md, figure) = k_sweep(&translator, &benches, a.k_sweep)?;
         write("tokens_vs_k.md", &md)?;
-        if !svg.is_empty() {
-            write("tokens_vs_k.svg", &svg)?;
+        if let Some(figure) = figure {
+            plots::write(&figure, &a.out.join("tokens_vs_k"))?;
         }
     }
     let mut speed = format!(
@@ -1039,7 +1053,7 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
     write(
         "README.md",
         &format!(
-            "# plahx bench translate\n\n```sh\n{}\n```\n\nFiles: table1_success.md, table2_tokens.md, fig2_outcomes.md/.svg, tokens_vs_k.md/.svg, speed.md, results.jsonl (one line per method × instance).\n",
+            "# plahx bench translate\n\n```sh\n{}\n```\n\nFiles: table1_success.md, table2_tokens.md, fig2_outcomes.md/.svg/.png, tokens_vs_k.md/.svg/.png, speed.md, results.jsonl (one line per method × instance).\n",
             cmdline.join(" ")
         ),
     )?;

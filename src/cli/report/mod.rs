@@ -7,7 +7,7 @@
 //! against it — with `population` and `max_subspace` in the grid these are the paper's
 //! Figures 3–4; and the jobs that failed, with their reasons.
 
-mod plots;
+pub mod plots;
 pub mod stats;
 
 use super::sweep::results::{self, ResultLine};

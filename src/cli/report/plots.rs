@@ -202,3 +202,89 @@ where
     }
     Ok(())
 }
+
+/// One horizontal bar of a stacked-bar figure: shares (summing to at most 1) per category.
+pub struct Bar {
+    pub label: String,
+    pub parts: Vec<f64>,
+}
+
+/// Writes `stem.svg` and `stem.png`: one horizontal bar per label, one colour per category
+/// (the layout of the paper's Fig. 2), with a legend.
+pub fn write_stacked_bars(
+    title: &str,
+    categories: &[String],
+    bars: &[Bar],
+    stem: &Path,
+) -> Result<(), String> {
+    font()?;
+    let size = (900, 120 + 26 * bars.len().max(1) as u32);
+    let svg = stem.with_extension("svg");
+    let area = SVGBackend::new(&svg, size).into_drawing_area();
+    draw_stacked(area, title, categories, bars)?;
+    let png = stem.with_extension("png");
+    let area = BitMapBackend::new(&png, size).into_drawing_area();
+    draw_stacked(area, title, categories, bars)
+}
+
+fn draw_stacked<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    categories: &[String],
+    bars: &[Bar],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(text)?;
+    let root = root.titled(title, (FONT, 20)).map_err(text)?;
+    // The legend gets its own column, so it never hides a bar.
+    let (width, _) = root.dim_in_pixel();
+    let (plot, legend) = root.split_horizontally(width.saturating_sub(180));
+    let n = bars.len().max(1);
+    let mut chart = ChartBuilder::on(&plot)
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(230)
+        .build_cartesian_2d(0.0..1.0, (0..n - 1).into_segmented())
+        .map_err(text)?;
+    let formatter = |v: &SegmentValue<usize>| match v {
+        SegmentValue::CenterOf(i) => bars.get(*i).map(|b| b.label.clone()).unwrap_or_default(),
+        _ => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(n)
+        .y_label_formatter(&formatter)
+        .x_label_formatter(&|x| format!("{:.0} %", x * 100.0))
+        .x_desc("share of attempts")
+        .label_style((FONT, 12))
+        .draw()
+        .map_err(text)?;
+    for (k, category) in categories.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let rects = bars.iter().enumerate().filter_map(|(row, b)| {
+            let start: f64 = b.parts.iter().take(k).sum();
+            let share = *b.parts.get(k)?;
+            (share > 0.0).then(|| {
+                Rectangle::new(
+                    [
+                        (start, SegmentValue::Exact(row)),
+                        (start + share, SegmentValue::Exact(row + 1)),
+                    ],
+                    color.filled(),
+                )
+            })
+        });
+        chart.draw_series(rects).map_err(text)?;
+        let y = 20 + 22 * k as i32;
+        legend
+            .draw(&Rectangle::new([(8, y), (22, y + 14)], color.filled()))
+            .map_err(text)?;
+        legend
+            .draw(&Text::new(category.as_str(), (30, y), (FONT, 13)))
+            .map_err(text)?;
+    }
+    root.present().map_err(text)
+}
