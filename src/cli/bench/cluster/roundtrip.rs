@@ -305,3 +305,30 @@ impl RoundTrips {
         );
     }
 }
+
+/// A one-way message cost `latency + bytes · per_byte`, fitted to half the gRPC p50 round
+/// trips at the smallest and the largest size measured (the simulated cluster spans hosts,
+/// so its messages travel over gRPC).
+#[derive(Serialize, Clone, Copy, Debug)]
+pub struct OneWay {
+    pub latency_seconds: f64,
+    pub seconds_per_byte: f64,
+}
+
+impl RoundTrips {
+    pub fn one_way_model(&self) -> Option<OneWay> {
+        let grpc: Vec<&Row> = self.rows.iter().filter(|r| r.transport == "grpc").collect();
+        let small = grpc.iter().min_by_key(|r| r.bytes)?;
+        let large = grpc.iter().max_by_key(|r| r.bytes)?;
+        let half = |r: &Row| r.micros.p50 * 1e-6 / 2.0;
+        let per_byte = if large.bytes > small.bytes {
+            ((half(large) - half(small)) / (large.bytes - small.bytes) as f64).max(0.0)
+        } else {
+            0.0
+        };
+        Some(OneWay {
+            latency_seconds: (half(small) - per_byte * small.bytes as f64).max(0.0),
+            seconds_per_byte: per_byte,
+        })
+    }
+}
