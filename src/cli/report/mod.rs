@@ -69,7 +69,7 @@ pub struct Report {
 
 /// Reads `dir`'s results and writes every file of the report.
 pub fn write_report(dir: &Path) -> Result<Report, ReportError> {
-    let lines = results::read_all(dir).map_err(ReportError::Input)?;
+    let lines = results::per_job(results::read_all(dir).map_err(ReportError::Input)?);
     if lines.is_empty() {
         return Err(ReportError::Input(format!(
             "{} holds no results (results.jsonl from `plahx sweep --out {0}`)",

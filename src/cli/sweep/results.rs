@@ -186,6 +186,24 @@ pub fn read_all(dir: &Path) -> Result<Vec<ResultLine>, String> {
     Ok(out)
 }
 
+/// Each job's result: its last final line, in the order jobs first appear. A rerun's line
+/// supersedes an earlier one, and lines of runs that did not happen (cancelled, or the cluster
+/// could not run the job) are not results.
+pub fn per_job(lines: Vec<ResultLine>) -> Vec<ResultLine> {
+    let mut order: Vec<String> = Vec::new();
+    let mut last: std::collections::HashMap<String, ResultLine> = std::collections::HashMap::new();
+    for line in lines.into_iter().filter(ResultLine::is_final) {
+        if !last.contains_key(&line.job) {
+            order.push(line.job.clone());
+        }
+        last.insert(line.job.clone(), line);
+    }
+    order
+        .into_iter()
+        .filter_map(|job| last.remove(&job))
+        .collect()
+}
+
 /// The ids of the jobs a rerun skips.
 pub fn finished(dir: &Path) -> Result<HashSet<String>, String> {
     Ok(read_all(dir)?
@@ -235,5 +253,39 @@ impl Writer {
             .write_all(text.as_bytes())
             .and_then(|()| self.file.sync_data())
             .map_err(|e| format!("cannot write {}: {e}", self.path.display()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(job: &str, status: &str, class: Option<&str>, length: usize) -> ResultLine {
+        ResultLine {
+            job: job.into(),
+            status: status.into(),
+            error_class: class.map(str::to_string),
+            length: Some(length),
+            ..ResultLine::default()
+        }
+    }
+
+    #[test]
+    fn per_job_keeps_each_jobs_last_final_line() {
+        let lines = vec![
+            line("a", "solved", None, 1),
+            line("b", "error", Some("resource"), 0),
+            line("c", "cancelled", None, 0),
+            line("b", "solved", None, 7),
+            line("a", "solved", None, 2),
+        ];
+        let kept: Vec<(String, Option<usize>)> = per_job(lines)
+            .into_iter()
+            .map(|l| (l.job, l.length))
+            .collect();
+        assert_eq!(
+            kept,
+            vec![("a".to_string(), Some(2)), ("b".to_string(), Some(7))]
+        );
     }
 }
