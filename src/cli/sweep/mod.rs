@@ -266,7 +266,8 @@ pub fn run_spec(spec: &Spec, base: &Path, out: &Path, o: &Options) -> Result<Sum
     } else {
         results::finished(out).map_err(SweepError::Input)?
     };
-    let todo: Vec<Job> = jobs.into_iter().filter(|j| !done.contains(&j.id)).collect();
+    let mut todo: Vec<Job> = jobs.into_iter().filter(|j| !done.contains(&j.id)).collect();
+    largest_first(&mut todo, &instances);
     let skipped = total - todo.len();
     let say = |s: String| {
         if !o.quiet {
@@ -421,6 +422,14 @@ pub fn run_spec(spec: &Spec, base: &Path, out: &Path, o: &Options) -> Result<Sum
         if summary.interrupted { " (interrupted: run the same command again to go on)" } else { "" }
     ));
     Ok(summary)
+}
+
+/// Orders jobs by decreasing problem size (its PDDL text, a free proxy for the work), stably:
+/// workers pull jobs as they free up, so the long jobs start first and the short ones fill
+/// the gaps, instead of one long job forming the sweep's tail on one worker while the others
+/// idle (longest processing time first).
+fn largest_first(jobs: &mut [Job], instances: &[Instance]) {
+    jobs.sort_by_key(|j| std::cmp::Reverse(instances[j.instance].problem_pddl.len()));
 }
 
 enum Event {
