@@ -338,6 +338,8 @@ fn bench_translate_with_the_oracle_writes_its_tables_and_figures() {
             "oracle",
             "--count",
             "3",
+            "--fewer-facts-runs",
+            "off,on",
         ])
         .arg("--bench")
         .arg(&bench)
@@ -351,6 +353,8 @@ fn bench_translate_with_the_oracle_writes_its_tables_and_figures() {
         table.contains("100"),
         "the oracle's Z always plans: {table}"
     );
+    // Every variant that ran has its column, the fewer-facts runs included.
+    assert!(table.contains("| plahx-fewer |"), "{table}");
     // Fig. 2 is drawn by plotters, as an SVG and a PNG.
     let svg = std::fs::read_to_string(out.join("fig2_outcomes.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("success"), "{svg}");

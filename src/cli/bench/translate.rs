@@ -562,6 +562,9 @@ fn pct(n: usize, d: usize) -> String {
     }
 }
 
+/// The methods of the records: the paper's order first, then any variant (`plahx-fewer`,
+/// `plahx-nogrammar-fewer`, …) in the order it first appears, so that no run is left out of
+/// the tables.
 fn methods_in(records: &[Record]) -> Vec<String> {
     let order = [
         "plahx",
@@ -571,11 +574,17 @@ fn methods_in(records: &[Record]) -> Vec<String> {
         "isr-llm",
     ];
     let present: HashSet<&str> = records.iter().map(|r| r.method.as_str()).collect();
-    order
+    let mut methods: Vec<String> = order
         .iter()
         .filter(|m| present.contains(*m))
         .map(|m| m.to_string())
-        .collect()
+        .collect();
+    for r in records {
+        if !methods.contains(&r.method) {
+            methods.push(r.method.clone());
+        }
+    }
+    methods
 }
 
 fn domains_in(records: &[Record]) -> Vec<String> {
