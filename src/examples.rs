@@ -1,6 +1,7 @@
 //! Tasks bundled into the binary, so `plahx plan --example NAME` runs on a fresh machine.
 
 /// A bundled PDDL task.
+#[derive(Debug)]
 pub struct Example {
     pub name: &'static str,
     pub about: &'static str,

@@ -159,13 +159,12 @@ pub async fn serve(
         tracing::info!(job = %id, "resuming a job the previous coordinator did not finish");
         let _ = shared.submit(&id, spec.into(), false);
     }
-    let grpc = plahx_proto::grpc::GrpcOptions::default();
-    let server = tonic::transport::Server::builder()
-        .http2_keepalive_interval(Some(Duration::from_secs(5)))
-        .http2_keepalive_timeout(Some(Duration::from_secs(10)))
-        .initial_stream_window_size(grpc.stream_window_bytes)
-        .initial_connection_window_size(grpc.connection_window_bytes)
-        .max_frame_size(grpc.max_frame_bytes)
+    let grpc = plahx_proto::grpc::GrpcOptions {
+        keepalive_interval: Duration::from_secs(5),
+        keepalive_timeout: Duration::from_secs(10),
+        ..Default::default()
+    };
+    let server = plahx_proto::grpc::server_builder(&grpc)
         .add_service(InterceptedService::new(cluster, token.clone()))
         .add_service(InterceptedService::new(jobs, token));
     tracing::info!(%bound, "coordinator listening");
@@ -175,10 +174,7 @@ pub async fn serve(
             source,
         })?;
     }
-    // TCP_NODELAY on every accepted socket (the builder's `tcp_nodelay` applies only to
-    // listeners tonic binds itself): without it, Nagle holds a job's small result frames until
-    // the client's delayed ACK, about 40 ms per job.
-    let incoming = tonic::transport::server::TcpIncoming::from(listener).with_nodelay(Some(true));
+    let incoming = plahx_proto::grpc::accepting(listener);
     let served = server
         .serve_with_incoming_shutdown(incoming, shutdown)
         .await;

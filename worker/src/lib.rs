@@ -24,7 +24,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc::{unbounded_channel, UnboundedSender};
 use tokio_stream::wrappers::UnboundedReceiverStream;
-use tonic::transport::{Channel, Endpoint};
+use tonic::transport::Channel;
 
 /// How the worker runs.
 #[derive(Clone, Debug)]
@@ -103,17 +103,14 @@ impl tonic::service::Interceptor for AddToken {
 
 /// A gRPC channel to `url` with the cluster's transport settings.
 pub async fn connect(url: &str) -> Result<Channel, SessionError> {
-    let grpc = plahx_proto::grpc::GrpcOptions::default();
-    Endpoint::from_shared(url.to_string())
+    let grpc = plahx_proto::grpc::GrpcOptions {
+        connect_timeout: Duration::from_secs(3),
+        keepalive_interval: Duration::from_secs(5),
+        keepalive_timeout: Duration::from_secs(10),
+        ..Default::default()
+    };
+    plahx_proto::grpc::endpoint(url, &grpc)
         .map_err(|_| SessionError::Url(url.to_string()))?
-        .connect_timeout(Duration::from_secs(3))
-        .tcp_nodelay(true)
-        .http2_keep_alive_interval(Duration::from_secs(5))
-        .keep_alive_timeout(Duration::from_secs(10))
-        .keep_alive_while_idle(true)
-        .initial_stream_window_size(grpc.stream_window_bytes)
-        .initial_connection_window_size(grpc.connection_window_bytes)
-        .max_frame_size(grpc.max_frame_bytes)
         .connect()
         .await
         .map_err(|source| SessionError::Connect {

@@ -60,8 +60,14 @@ pub async fn bind(
     }
     Ok(BoundListener {
         addr: bound,
-        incoming: TcpIncoming::from(listener).with_nodelay(Some(true)),
+        incoming: accepting(listener),
     })
+}
+
+/// The connections `listener` accepts, each with TCP_NODELAY: without it, Nagle holds small
+/// response frames until the peer's delayed ACK (about 40 ms each).
+pub fn accepting(listener: tokio::net::TcpListener) -> TcpIncoming {
+    TcpIncoming::from(listener).with_nodelay(Some(true))
 }
 
 /// Writes `addr` to `path` atomically (a temporary file in the same directory, then rename).

@@ -18,7 +18,7 @@ pub mod auth;
 pub mod listen;
 
 pub use auth::{check_bind, AttachToken, AuthError, Token, TokenCheck};
-pub use listen::{bind, read_ready_file, write_ready_file, BoundListener, ListenError};
+pub use listen::{accepting, bind, read_ready_file, write_ready_file, BoundListener, ListenError};
 
 use std::time::Duration;
 use tonic::service::interceptor::InterceptorLayer;
@@ -71,6 +71,13 @@ pub type AuthServer =
 /// service. Serve it with the [`BoundListener`] from [`bind`]:
 /// `server(&opts, check).add_service(svc).serve_with_incoming_shutdown(listener.incoming, stop)`.
 pub fn server(options: &GrpcOptions, check: TokenCheck) -> AuthServer {
+    server_builder(options).layer(InterceptorLayer::new(check))
+}
+
+/// The tonic server builder [`server`] starts from: keepalive, windows and frame size from
+/// `options`, no layer (for servers that check tokens per service). Accept its connections
+/// through [`accepting`] or [`bind`]: `tcp_nodelay` here only covers listeners tonic binds.
+pub fn server_builder(options: &GrpcOptions) -> Server {
     Server::builder()
         .tcp_nodelay(true)
         .http2_keepalive_interval(Some(options.keepalive_interval))
@@ -78,7 +85,6 @@ pub fn server(options: &GrpcOptions, check: TokenCheck) -> AuthServer {
         .initial_stream_window_size(options.stream_window_bytes)
         .initial_connection_window_size(options.connection_window_bytes)
         .max_frame_size(options.max_frame_bytes)
-        .layer(InterceptorLayer::new(check))
 }
 
 /// Connects to `url` (`http://HOST:PORT`) with keepalive (also while idle) and TCP_NODELAY.

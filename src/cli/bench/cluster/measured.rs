@@ -6,10 +6,10 @@
 
 use super::roundtrip::OneWay;
 use super::simulate::{self, Measured, Study};
+use super::task::BenchTask;
 use super::ClusterArgs;
-use crate::examples;
 use plahx_core::ground::{ground_with, GroundOptions, GroundTask};
-use plahx_core::pddl::{parse_task, SourceFile};
+use plahx_core::pddl::parse_task;
 use plahx_core::plahx::{
     evolve_islands, island_sizes, Archipelago, Driver, GenerationStep, Island, IslandContext,
     IslandId, IslandReport, Mailbox, PlahxConfig, PlahxError, RunLimits,
@@ -93,7 +93,7 @@ pub fn simulate(args: &ClusterArgs, one_way: Option<OneWay>) -> Result<Simulatio
         config.seed,
     );
     Ok(Simulation {
-        task: args.task.clone(),
+        task: args.task.to_string(),
         measured_generations: timings.generations(),
         measured_islands: config.islands,
         inputs,
@@ -102,20 +102,8 @@ pub fn simulate(args: &ClusterArgs, one_way: Option<OneWay>) -> Result<Simulatio
     })
 }
 
-fn ground(task: &str) -> Result<GroundTask, String> {
-    let (d, p) = if let Some(name) = task.strip_prefix("example:") {
-        let e = examples::find(name).ok_or(format!("--task: unknown example `{name}`"))?;
-        (
-            SourceFile::new("domain.pddl", e.domain),
-            SourceFile::new("problem.pddl", e.problem),
-        )
-    } else {
-        let (d, p) = task.split_once(':').ok_or(format!(
-            "--task `{task}`: expected DOMAIN.pddl:PROBLEM.pddl"
-        ))?;
-        let read = |f: &str| SourceFile::read(std::path::Path::new(f)).map_err(|e| e.to_string());
-        (read(d)?, read(p)?)
-    };
+fn ground(task: &BenchTask) -> Result<GroundTask, String> {
+    let (d, p) = task.sources()?;
     let (lifted, _) = parse_task(&d, &p).map_err(|e| e.to_string())?;
     Ok(ground_with(&lifted, &GroundOptions::default()))
 }

@@ -18,6 +18,7 @@ mod measured;
 mod roundtrip;
 mod runs;
 mod simulate;
+mod task;
 
 use crate::cli::Exit;
 use clap::{Args, ValueEnum};
@@ -52,8 +53,8 @@ pub struct ClusterArgs {
     #[arg(long, default_value_t = 1000)]
     lease_ms: u64,
     /// Task of the whole-run and simulate sections: `example:NAME` or `DOMAIN.pddl:PROBLEM.pddl`.
-    #[arg(long, default_value = "example:gripper")]
-    task: String,
+    #[arg(long, default_value = "example:gripper", value_parser = task::BenchTask::parse)]
+    task: task::BenchTask,
     /// PLAHX configuration (TOML) of the whole runs [default: a fixed-effort run of 8
     /// generations over 4 islands of 16, no early stop].
     #[arg(long, value_name = "FILE")]

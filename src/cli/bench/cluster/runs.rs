@@ -18,7 +18,7 @@ use super::{ClusterArgs, Percentiles};
 use crate::cli::cluster::LocalCluster;
 use serde::Serialize;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
@@ -113,7 +113,7 @@ pub fn measure(args: &ClusterArgs, needs: Needs) -> Result<Runs, String> {
             f
         }
     };
-    let task = task_args(&args.task)?;
+    let task = args.task.plan_args();
     let plan = PlanCommand {
         task: task.clone(),
         config: config.clone(),
@@ -171,7 +171,7 @@ pub fn measure(args: &ClusterArgs, needs: Needs) -> Result<Runs, String> {
     };
     let bound_propagation = needs.bound.then(|| bound_propagation(&setups));
     Ok(Runs {
-        task: args.task.clone(),
+        task: args.task.to_string(),
         config: args
             .run_config
             .as_ref()
@@ -194,21 +194,6 @@ fn bound_propagation(setups: &[Setup]) -> BoundPropagation {
     BoundPropagation {
         millis: (!samples.is_empty()).then(|| Percentiles::of(samples)),
         barrier_wait_per_generation_ms: per_generation,
-    }
-}
-
-/// `example:NAME` or `DOMAIN.pddl:PROBLEM.pddl` as `plahx plan` arguments.
-fn task_args(task: &str) -> Result<Vec<String>, String> {
-    if let Some(name) = task.strip_prefix("example:") {
-        return Ok(vec!["--example".into(), name.into()]);
-    }
-    match task.split_once(':') {
-        Some((d, p)) if Path::new(d).is_file() && Path::new(p).is_file() => {
-            Ok(vec!["-d".into(), d.into(), "-p".into(), p.into()])
-        }
-        _ => Err(format!(
-            "--task `{task}`: expected example:NAME or DOMAIN.pddl:PROBLEM.pddl (existing files)"
-        )),
     }
 }
 
