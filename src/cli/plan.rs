@@ -119,6 +119,9 @@ pub(crate) struct PlahxFlags {
     /// [default: 3].
     #[arg(long, value_name = "N")]
     stall_generations: Option<usize>,
+    /// Keep redundant plan steps (no greedy action elimination before archiving).
+    #[arg(long)]
+    no_elimination: bool,
     /// TOML file with any of the keys below (snake_case), e.g. `population = 6`.
     #[arg(long, value_name = "FILE")]
     pub(crate) config: Option<PathBuf>,
@@ -236,6 +239,9 @@ impl PlahxFlags {
             } else {
                 BoundSharing::Generation
             };
+        }
+        if self.no_elimination {
+            c.eliminate_redundant = false;
         }
         if self.no_fallback {
             c.fallback = false;

@@ -49,45 +49,43 @@ impl<'t> LmCut<'t> {
         let true_fact = n as u32;
         let goal_fact = n as u32 + 1;
         let n_ops = task.num_actions() + 1;
-        let mut pre: Vec<Vec<u32>> = (0..task.num_actions())
-            .map(|a| {
-                if task.pre(a).is_empty() {
-                    vec![true_fact]
-                } else {
-                    task.pre(a).to_vec()
-                }
-            })
-            .collect();
         let goal = &task.ground().goal;
-        pre.push(if goal.is_empty() {
-            vec![true_fact]
-        } else {
-            goal.clone()
-        });
-        let mut add: Vec<Vec<u32>> = (0..task.num_actions())
-            .map(|a| task.add(a).to_vec())
-            .collect();
-        add.push(vec![goal_fact]);
+        let (true_row, goal_row) = ([true_fact], [goal_fact]);
+        // Every operator has a precondition (TRUE when the action has none); the last
+        // operator is the goal action.
+        let pre_row = |op: usize| -> &[u32] {
+            let row = if op < task.num_actions() {
+                task.pre(op)
+            } else {
+                goal
+            };
+            if row.is_empty() {
+                &true_row
+            } else {
+                row
+            }
+        };
+        let add_row = |op: usize| -> &[u32] {
+            if op < task.num_actions() {
+                task.add(op)
+            } else {
+                &goal_row
+            }
+        };
+        let pre = Rows::from_rows((0..n_ops).map(pre_row));
+        let add = Rows::from_rows((0..n_ops).map(add_row));
         let mut base_cost: Vec<u32> = (0..task.num_actions()).map(|a| task.cost(a)).collect();
         base_cost.push(0);
-        let mut pre_of = vec![Vec::new(); n + 2];
-        let mut ach = vec![Vec::new(); n + 2];
-        for op in 0..n_ops {
-            for &p in &pre[op] {
-                pre_of[p as usize].push(op as u32);
-            }
-            for &q in &add[op] {
-                ach[q as usize].push(op as u32);
-            }
-        }
+        let precondition_of = Rows::transposed(n + 2, n_ops, |op| pre.row(op));
+        let achievers = Rows::transposed(n + 2, n_ops, |op| add.row(op));
         LmCut {
             n_facts: n + 2,
             true_fact,
             goal_fact,
-            pre: Rows::from_rows(pre.iter().map(Vec::as_slice)),
-            add: Rows::from_rows(add.iter().map(Vec::as_slice)),
-            precondition_of: Rows::from_rows(pre_of.iter().map(Vec::as_slice)),
-            achievers: Rows::from_rows(ach.iter().map(Vec::as_slice)),
+            pre,
+            add,
+            precondition_of,
+            achievers,
             cost: base_cost.clone(),
             base_cost,
             fact_h: vec![INF; n + 2],
@@ -164,13 +162,13 @@ impl LmCut<'_> {
     /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (r)))");
     /// let g = ground(&parse_task(&d, &p).unwrap().0);
     /// let view = SearchTask::new(&g);
-    /// let cuts = LmCut::new(&view).landmarks(&view.initial_state()).unwrap();
-    /// assert_eq!(cuts.len(), 2); // {b}, then {a}
+    /// let (h, cuts) = LmCut::new(&view).landmarks(&view.initial_state()).unwrap();
+    /// assert_eq!((h, cuts.len()), (2, 2)); // {b}, then {a}
     /// ```
-    pub fn landmarks(&mut self, state: &PackedState) -> Option<Vec<Vec<u32>>> {
+    pub fn landmarks(&mut self, state: &PackedState) -> Option<(u32, Vec<Vec<u32>>)> {
         let goal_op = self.base_cost.len() - 1;
         let mut cuts = Vec::new();
-        self.cut_rounds(state, |cut| {
+        let h = self.cut_rounds(state, |cut| {
             cuts.push(
                 cut.iter()
                     .filter(|&&op| op != goal_op)
@@ -178,7 +176,7 @@ impl LmCut<'_> {
                     .collect(),
             )
         })?;
-        Some(cuts)
+        Some((h, cuts))
     }
 
     /// Runs LM-cut's rounds on `state`, handing each cut to `on_cut`; the heuristic value, or

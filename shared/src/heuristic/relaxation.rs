@@ -153,16 +153,12 @@ impl<'t> RelaxedExploration<'t> {
     pub fn new(task: &'t SearchTask<'t>, combine: Combine) -> Self {
         let n_facts = task.num_facts();
         let n_actions = task.num_actions();
-        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n_facts];
         let mut no_precondition = Vec::new();
         let mut ops = Vec::with_capacity(n_actions);
-        let mut adds = Vec::new();
+        let mut adds = Vec::with_capacity((0..n_actions).map(|a| task.add(a).len()).sum());
         for a in 0..n_actions {
             if task.pre(a).is_empty() {
                 no_precondition.push(a as u32);
-            }
-            for &f in task.pre(a) {
-                lists[f as usize].push(a as u32);
             }
             let add_lo = adds.len() as u32;
             adds.extend_from_slice(task.add(a));
@@ -193,7 +189,7 @@ impl<'t> RelaxedExploration<'t> {
             combine,
             ops,
             adds,
-            precondition_of: Rows::from_rows(lists.iter().map(Vec::as_slice)),
+            precondition_of: Rows::transposed(n_facts, n_actions, |a| task.pre(a)),
             op_state: op_template.clone(),
             op_template,
             no_precondition,

@@ -38,6 +38,7 @@
 //! effort = "scaled"        # or "fixed": budgets follow |A| and hFF(s_I)
 //! stall_generations = 3    # stop after this many generations without a cheaper plan, 0 = off
 //! fallback_search = "gbfs" # or "astar"
+//! eliminate_redundant = true # drop redundant plan steps before archiving
 //! paper = false            # true: start from the paper's configuration (see above)
 //! ```
 
@@ -258,6 +259,10 @@ pub struct PlahxConfig {
     pub stall_generations: usize,
     /// The search the fallback runs.
     pub fallback_search: FallbackSearch,
+    /// Remove redundant steps from every plan before it enters the archive (greedy action
+    /// elimination, `search/elimination.rs`), so f_global falls by the detours greedy
+    /// searches take.
+    pub eliminate_redundant: bool,
     /// Whether this configuration started from [`PlahxConfig::paper`] (the TOML key
     /// `paper = true` makes the other keys override the paper's configuration instead of the
     /// default one).
@@ -299,6 +304,7 @@ impl Default for PlahxConfig {
             effort: Effort::Scaled,
             stall_generations: 3,
             fallback_search: FallbackSearch::Gbfs,
+            eliminate_redundant: true,
             paper: false,
         }
     }
@@ -327,6 +333,7 @@ impl PlahxConfig {
             effort: Effort::Fixed,
             stall_generations: 0,
             fallback_search: FallbackSearch::Astar,
+            eliminate_redundant: false,
             paper: true,
             ..PlahxConfig::default()
         }

@@ -21,7 +21,8 @@ use super::signal::{GenerationStats, GenerationStep, IslandId, IslandReport, Out
 use crate::ground::GroundTask;
 use crate::heuristic::{FfHeuristic, Heuristic, LmCut};
 use crate::search::{
-    astar, gbfs, Limits, Outcome, SearchOptions, SearchResult, SearchTask, SharedBound,
+    astar, eliminate_redundant_actions, gbfs, Limits, Outcome, SearchOptions, SearchResult,
+    SearchTask, SharedBound,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -299,15 +300,26 @@ impl<'t> Driver<'t> {
         if !self.task.is_goal(&end) {
             return None;
         }
-        Some(
-            plan.iter()
-                .map(|&a| self.task.actions[a as usize].cost)
-                .fold(0u32, u32::saturating_add),
-        )
+        Some(self.plan_cost(plan))
     }
 
-    /// Adds a plan to Π* unless it is there already; a cheaper plan lowers f_global.
+    fn plan_cost(&self, plan: &[u32]) -> u32 {
+        plan.iter()
+            .map(|&a| self.task.actions[a as usize].cost)
+            .fold(0u32, u32::saturating_add)
+    }
+
+    /// Adds a plan (without its redundant steps, when configured) to Π* unless it is there
+    /// already; a cheaper plan lowers f_global.
     fn archive(&mut self, plan: Vec<u32>, cost: u32, source: PlanSource, generation: u32) {
+        let (plan, cost) = if self.config.eliminate_redundant {
+            let short = eliminate_redundant_actions(self.task, &plan);
+            let short_cost = self.plan_cost(&short);
+            self.report.eliminated_steps += plan.len() - short.len();
+            (short, short_cost)
+        } else {
+            (plan, cost)
+        };
         if self.report.archive.iter().any(|a| a.plan == plan) {
             return;
         }

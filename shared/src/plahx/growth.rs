@@ -14,37 +14,63 @@
 
 use super::genome::ActionSpace;
 use super::guidance::relaxed_plan;
-use crate::ground::GroundTask;
 use crate::heuristic::{Combine, RelaxedExploration};
 use crate::search::SearchTask;
 
-/// The actions of the relaxed plans from `states` (over all actions of `task`) that
-/// `subspace` (ascending) lacks, ascending and distinct; empty when every state is a dead end
-/// even with all actions, or every relaxed plan is inside the subspace.
+/// The actions of the relaxed plans from `states` (by `all_actions`, an exploration over
+/// every action of the task) that `subspace` (ascending) lacks, ascending and distinct; empty
+/// when every state is a dead end even with all actions, or every relaxed plan is inside the
+/// subspace. The exploration is the caller's so that one serves many failed searches.
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
+/// use plahx_core::heuristic::{Combine, RelaxedExploration};
 /// use plahx_core::plahx::missing_actions;
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p) (q) (r)) (:action a :parameters () :precondition (p) :effect (q)) (:action b :parameters () :precondition (q) :effect (r)))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (r)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
-/// let init = SearchTask::new(&g).initial_state();
-/// assert_eq!(missing_actions(&g, &[1], &[&init]), vec![0]); // b is there, a is missing
+/// let view = SearchTask::new(&g);
+/// let mut all = RelaxedExploration::new(&view, Combine::Sum);
+/// assert_eq!(missing_actions(&mut all, &[1], &[&view.initial_state()]), vec![0]); // a is missing
 /// ```
-pub fn missing_actions(task: &GroundTask, subspace: &[u32], states: &[&[u64]]) -> Vec<u32> {
-    if states.is_empty() {
-        return Vec::new();
-    }
-    let view = SearchTask::new(task);
-    let mut exploration = RelaxedExploration::new(&view, Combine::Sum);
+pub fn missing_actions(
+    all_actions: &mut RelaxedExploration,
+    subspace: &[u32],
+    states: &[&[u64]],
+) -> Vec<u32> {
+    debug_assert!(all_actions.task.is_complete());
     let mut missing: Vec<u32> = states
         .iter()
-        .flat_map(|s| relaxed_plan(&mut exploration, s).unwrap_or_default())
+        .flat_map(|s| relaxed_plan(all_actions, s).unwrap_or_default())
         .filter(|a| subspace.binary_search(a).is_err())
         .collect();
     missing.sort_unstable();
     missing.dedup();
     missing
+}
+
+/// The exploration over every action that [`missing_actions`] needs, built on first use:
+/// one per thread and generation rather than one per failed search.
+pub struct FullRelaxation<'v> {
+    view: &'v SearchTask<'v>,
+    exploration: Option<RelaxedExploration<'v>>,
+}
+
+impl<'v> FullRelaxation<'v> {
+    /// `view` must hold every action of the task.
+    pub fn new(view: &'v SearchTask<'v>) -> FullRelaxation<'v> {
+        assert!(view.is_complete(), "growth explores over every action");
+        FullRelaxation {
+            view,
+            exploration: None,
+        }
+    }
+
+    pub fn get(&mut self) -> &mut RelaxedExploration<'v> {
+        let view = self.view;
+        self.exploration
+            .get_or_insert_with(|| RelaxedExploration::new(view, Combine::Sum))
+    }
 }
 
 /// A failed member's offspring: its genome plus the non-critical `wanted` actions it lacks.

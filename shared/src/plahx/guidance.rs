@@ -54,14 +54,13 @@ impl Guidance {
                 .fold(0u32, u32::saturating_add)
         });
         let mut lmcut = LmCut::new(&view);
-        let landmarks = lmcut.landmarks(&init);
-        let lmcut_value = landmarks.as_ref().map(|_| {
-            use crate::heuristic::Heuristic;
-            lmcut.evaluate(&init).unwrap_or(0)
-        });
+        let (lmcut_value, landmarks) = match lmcut.landmarks(&init) {
+            Some((h, cuts)) => (Some(h), cuts),
+            None => (None, Vec::new()),
+        };
         Guidance {
             relaxed_plan: relaxed_plan.unwrap_or_default(),
-            landmarks: landmarks.unwrap_or_default(),
+            landmarks,
             h_ff,
             lmcut: lmcut_value,
         }

@@ -22,7 +22,7 @@ use super::conflicts::{ConflictEvent, ConflictRecorder};
 use super::effort::Budgets;
 use super::error::PlahxError;
 use super::genome::ActionSpace;
-use super::growth::{grown, plan_genome};
+use super::growth::{grown, plan_genome, FullRelaxation};
 use super::guidance::Guidance;
 use super::local::{local_search, Fitness, LocalLimits, LocalResult};
 use super::memo::{subspace_key, Memo, MemoEntry};
@@ -32,13 +32,13 @@ use super::signal::{
     GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, OutputSignal,
 };
 use crate::ground::GroundTask;
-use crate::search::SharedBound;
+use crate::search::{SearchTask, SharedBound};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -58,6 +58,8 @@ pub struct Member {
 /// and the signals that stop searches from outside.
 pub struct IslandContext<'t> {
     pub task: &'t GroundTask,
+    /// The search view over every action (growth's relaxed plans explore it).
+    pub full_view: SearchTask<'t>,
     pub space: ActionSpace,
     pub config: PlahxConfig,
     /// Set by Ctrl-C or the coordinator: searches stop at once.
@@ -93,6 +95,7 @@ impl<'t> IslandContext<'t> {
         let l_max = config.max_subspace.resolve(task.actions.len());
         IslandContext {
             task,
+            full_view: SearchTask::new(task),
             space: ActionSpace::new(task, l_max),
             config: config.clone(),
             cancel: Arc::new(AtomicBool::new(false)),
@@ -106,6 +109,11 @@ impl<'t> IslandContext<'t> {
     pub fn with_cancel(mut self, cancel: Arc<AtomicBool>) -> Self {
         self.cancel = cancel;
         self
+    }
+
+    /// The cost at which a plan is proven optimal, LM-cut(s_I), when the run stops there.
+    pub fn proven_optimum(&self) -> Option<u32> {
+        self.guidance.lmcut.filter(|_| self.config.stop_at_optimum)
     }
 }
 
@@ -308,7 +316,17 @@ impl Island {
                 migrants: select_best(&self.members, ctx.config.migrants),
             });
         }
-        self.vary(ctx, m);
+        let proved_optimum = ctx.proven_optimum().is_some_and(|lb| {
+            outputs
+                .iter()
+                .any(|o| matches!(o, OutputSignal::PlanFound { cost, .. } if *cost <= lb))
+        });
+        if proved_optimum {
+            // The run ends at this barrier; offspring would never be evaluated.
+            self.stopped = true;
+        } else {
+            self.vary(ctx, m);
+        }
         stats.conflicted_pairs = self.recorder.conflicted_pairs() as u32;
         IslandReport {
             island: self.id,
@@ -368,8 +386,15 @@ impl Island {
         }
         let stopping =
             || ctx.cancel.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d);
-        let search = |(_, subspace): &(u64, Vec<u32>)| -> Option<LocalResult> {
-            if stopping() {
+        // A plan at LM-cut(s_I) is optimal: later searches of this generation cannot improve
+        // on it and are skipped. Only searches after the first proving one (in member order)
+        // are dropped, so the outcome does not depend on how threads interleave.
+        let optimum = ctx.proven_optimum();
+        let proven_at = AtomicUsize::new(usize::MAX);
+        let search = |growth: &mut FullRelaxation,
+                      (j, (_, subspace)): (usize, &(u64, Vec<u32>))|
+         -> Option<LocalResult> {
+            if stopping() || j > proven_at.load(Ordering::Relaxed) {
                 return None;
             }
             let own;
@@ -391,13 +416,30 @@ impl Island {
                 algorithm: ctx.config.local_search,
                 grow: ctx.config.variation == Variation::Directed,
             };
-            Some(local_search(ctx.task, subspace, bound, &limits))
+            let r = local_search(ctx.task, subspace, bound, &limits, growth);
+            if let (Some(lb), Some((_, cost))) = (optimum, &r.plan) {
+                if *cost <= lb {
+                    proven_at.fetch_min(j, Ordering::Relaxed);
+                }
+            }
+            Some(r)
         };
-        let results: Vec<Option<LocalResult>> = if ctx.parallel {
-            jobs.par_iter().map(search).collect()
+        let mut results: Vec<Option<LocalResult>> = if ctx.parallel {
+            jobs.par_iter()
+                .enumerate()
+                .map_init(|| FullRelaxation::new(&ctx.full_view), search)
+                .collect()
         } else {
-            jobs.iter().map(search).collect()
+            let mut growth = FullRelaxation::new(&ctx.full_view);
+            jobs.iter()
+                .enumerate()
+                .map(|job| search(&mut growth, job))
+                .collect()
         };
+        let proven_at = proven_at.into_inner();
+        for r in results.iter_mut().skip(proven_at.saturating_add(1)) {
+            *r = None;
+        }
         // A search stopped from outside says nothing about its subspace: its members count
         // as skipped, and the memo does not keep it.
         let mut searches = Vec::with_capacity(results.len());

@@ -5,7 +5,7 @@
 
 use super::config::LocalSearch;
 use super::conflicts::ConflictEvent;
-use super::growth::missing_actions;
+use super::growth::{missing_actions, FullRelaxation};
 use crate::ground::GroundTask;
 use crate::heuristic::FfHeuristic;
 use crate::search::{astar, gbfs, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
@@ -79,22 +79,27 @@ pub struct LocalLimits {
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
-/// use plahx_core::plahx::{local_search, LocalLimits};
-/// use plahx_core::search::SharedBound;
+/// use plahx_core::plahx::{local_search, FullRelaxation, LocalLimits};
+/// use plahx_core::search::{SearchTask, SharedBound};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b c)) (:goal (at c)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
 /// let limits = LocalLimits { expansions: 100, time: None, cancel: Default::default(),
 ///     observe_conflicts: false, algorithm: Default::default(), grow: false };
 /// let all: Vec<u32> = (0..g.actions.len() as u32).collect();
-/// assert_eq!(local_search(&g, &all, &SharedBound::unbounded(), &limits).fitness.score, 2);
-/// assert!(local_search(&g, &all, &SharedBound::new(2), &limits).plan.is_none()); // f ≥ f_global pruned
+/// let view = SearchTask::new(&g);
+/// let mut growth = FullRelaxation::new(&view);
+/// let unbounded = local_search(&g, &all, &SharedBound::unbounded(), &limits, &mut growth);
+/// assert_eq!(unbounded.fitness.score, 2);
+/// let pruned = local_search(&g, &all, &SharedBound::new(2), &limits, &mut growth);
+/// assert!(pruned.plan.is_none()); // f ≥ f_global pruned
 /// ```
 pub fn local_search(
     task: &GroundTask,
     subspace: &[u32],
     bound: &SharedBound,
     limits: &LocalLimits,
+    growth: &mut FullRelaxation,
 ) -> LocalResult {
     let view = SearchTask::restricted(task, subspace);
     let mut h = FfHeuristic::new(&view);
@@ -140,7 +145,7 @@ pub fn local_search(
             .chain(&r.dead_ends)
             .map(Vec::as_slice)
             .collect();
-        missing_actions(task, subspace, &states)
+        missing_actions(growth.get(), subspace, &states)
     } else {
         Vec::new()
     };
@@ -184,19 +189,21 @@ pub fn search_conflicts(
     subspace: &[u32],
     expanded_ops: &[u32],
 ) -> Vec<ConflictEvent> {
-    // fact → subspace actions needing it.
-    let mut needs: rustc_hash::FxHashMap<u32, Vec<u32>> = rustc_hash::FxHashMap::default();
-    for &b in subspace {
-        for &p in &task.actions[b as usize].pre {
-            needs.entry(p).or_default().push(b);
-        }
-    }
+    // (fact, subspace action needing it), sorted: one allocation instead of a map of lists.
+    let mut needs: Vec<(u32, u32)> = subspace
+        .iter()
+        .flat_map(|&b| task.actions[b as usize].pre.iter().map(move |&p| (p, b)))
+        .collect();
+    needs.sort_unstable();
+    let mut deleters = expanded_ops.to_vec();
+    deleters.sort_unstable();
+    deleters.dedup();
     let mut out = Vec::new();
-    for &k in expanded_ops {
-        for f in &task.actions[k as usize].del {
-            if let Some(bs) = needs.get(f) {
-                out.extend(bs.iter().filter_map(|&b| ConflictEvent::new(b, k)));
-            }
+    for k in deleters {
+        for &f in &task.actions[k as usize].del {
+            let from = needs.partition_point(|&(p, _)| p < f);
+            let needers = needs[from..].iter().take_while(|&&(p, _)| p == f);
+            out.extend(needers.filter_map(|&(_, b)| ConflictEvent::new(b, k)));
         }
     }
     out.sort_unstable();

@@ -117,6 +117,9 @@ pub struct PlahxReport {
     /// Plans reported by islands that failed the coordinator's re-validation (a bug or a
     /// hostile worker; they are never archived).
     pub rejected_plans: usize,
+    /// Steps greedy action elimination removed from archived plans, summed.
+    #[serde(default)]
+    pub eliminated_steps: usize,
     pub conflicted_pairs: usize,
     /// The admissible lower bound used by `stop_at_optimum` (LM-cut of s_I).
     pub lower_bound: Option<u32>,
@@ -177,6 +180,7 @@ impl PlahxReport {
             f_global: Vec::new(),
             migrations: Vec::new(),
             rejected_plans: 0,
+            eliminated_steps: 0,
             conflicted_pairs: 0,
             lower_bound,
             cpu_seconds: 0.0,

@@ -275,20 +275,7 @@ fn same_seed_same_run() {
 fn the_pure_method_can_fail_and_the_fallback_completes_it() {
     // A corridor where the only plan needs every action: random subspaces almost never hold
     // it, so with one generation the population finds nothing.
-    let d = "(define (domain line) (:predicates (at ?x) (next ?x ?y))
-      (:action step :parameters (?x ?y) :precondition (and (at ?x) (next ?x ?y)) :effect (and (at ?y) (not (at ?x)))))";
-    let cells: Vec<String> = (0..14).map(|i| format!("c{i}")).collect();
-    let mut init = vec!["(at c0)".to_string()];
-    for i in 0..13 {
-        init.push(format!("(next c{i} c{})", i + 1));
-        init.push(format!("(next c{} c{i})", i + 1));
-    }
-    let p = format!(
-        "(define (problem p) (:domain line) (:objects {}) (:init {}) (:goal (at c13)))",
-        cells.join(" "),
-        init.join(" ")
-    );
-    let (_, g) = task(d, &p);
+    let g = corridor();
     // The paper's random seeding (the default's guided genomes hold the relaxed plan, which
     // here is the plan).
     let pure = PlahxConfig {
@@ -770,4 +757,84 @@ fn polishing_never_returns_a_longer_plan() {
     }
     // Not an assertion on how often the population falls short, only that it can be seen.
     eprintln!("polishing improved {improved} of 6 runs");
+}
+
+/// A corridor of 14 cells whose only plan walks it end to end (13 steps, every forward
+/// action); LM-cut's bound is that cost.
+fn corridor() -> GroundTask {
+    let d = "(define (domain line) (:predicates (at ?x) (next ?x ?y))
+      (:action go :parameters (?x ?y) :precondition (and (at ?x) (next ?x ?y))
+        :effect (and (at ?y) (not (at ?x)))))";
+    let cells: Vec<String> = (0..14).map(|i| format!("c{i}")).collect();
+    let mut init = vec!["(at c0)".to_string()];
+    for i in 0..13 {
+        init.push(format!("(next c{i} c{})", i + 1));
+        init.push(format!("(next c{} c{i})", i + 1));
+    }
+    let p = format!(
+        "(define (problem p) (:domain line) (:objects {}) (:init {}) (:goal (at c13)))",
+        cells.join(" "),
+        init.join(" ")
+    );
+    task(d, &p).1
+}
+
+#[test]
+fn a_proven_optimum_ends_the_generation_without_changing_the_plan() {
+    let g = corridor();
+    for threads in [1, 2] {
+        let proving = PlahxConfig {
+            threads,
+            ..PlahxConfig::default()
+        };
+        let r = run(&g, &proving, &RunLimits::default()).unwrap();
+        assert_eq!((r.cost, r.lower_bound), (Some(13), Some(13)));
+        assert_eq!(r.stop_reason, StopReason::Optimal);
+        assert_eq!(r.generations, 1);
+        assert!(r.local_searches_skipped > 0, "{r:?}");
+        // Without the test, generation 1 searches every member and the first cheapest plan
+        // is the same.
+        let exhaustive = PlahxConfig {
+            stop_at_optimum: false,
+            generations: 1,
+            polish_expansions: 0,
+            ..proving.clone()
+        };
+        let full = run(&g, &exhaustive, &RunLimits::default()).unwrap();
+        assert_eq!(full.local_searches_skipped, 0);
+        assert!(full.local_searches > r.local_searches);
+        assert_eq!((full.plan, full.source), (r.plan, r.source));
+    }
+}
+
+#[test]
+fn archived_plans_lose_their_redundant_steps() {
+    // Generated Blocks task 6 of `bench generate --seed 17`: the population's first plans
+    // unstack and restack a block they did not need to move.
+    let p = "(define (problem p) (:domain bw) (:objects b1 b2 b3 b4)
+      (:init (on b1 b3) (on b2 b1) (on b4 b2) (ontable b3) (clear b4) (handempty))
+      (:goal (and (on b2 b1) (on b3 b2) (on b4 b3))))";
+    let (_, g) = task(BLOCKS, p);
+    let config = PlahxConfig {
+        seed: 1,
+        ..PlahxConfig::default()
+    };
+    let r = run(&g, &config, &RunLimits::default()).unwrap();
+    assert!(r.eliminated_steps > 0, "{r:?}");
+    for archived in &r.archive {
+        let end = g.simulate(&archived.plan).unwrap();
+        assert!(g.is_goal(&end));
+        let again = crate::search::eliminate_redundant_actions(&g, &archived.plan);
+        assert_eq!(
+            again, archived.plan,
+            "an archived plan still had redundant steps"
+        );
+    }
+    let kept = PlahxConfig {
+        eliminate_redundant: false,
+        ..config
+    };
+    let raw = run(&g, &kept, &RunLimits::default()).unwrap();
+    assert_eq!(raw.eliminated_steps, 0);
+    assert!(r.cost <= raw.cost, "{:?} > {:?}", r.cost, raw.cost);
 }

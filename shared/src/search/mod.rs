@@ -7,12 +7,14 @@
 //! - [`gbfs`]: lazy greedy best-first search with preferred operators.
 
 pub mod astar;
+pub mod elimination;
 pub mod gbfs;
 pub mod registry;
 pub mod successor;
 pub mod task;
 
 pub use astar::astar;
+pub use elimination::eliminate_redundant_actions;
 pub use gbfs::gbfs;
 pub use task::SearchTask;
 

@@ -18,8 +18,10 @@ pub struct Rows {
 
 impl Rows {
     pub fn from_rows<'a>(rows: impl Iterator<Item = &'a [u32]>) -> Rows {
+        let mut offsets = Vec::with_capacity(rows.size_hint().0 + 1);
+        offsets.push(0);
         let mut r = Rows {
-            offsets: vec![0],
+            offsets,
             data: Vec::new(),
         };
         for row in rows {
@@ -27,6 +29,54 @@ impl Rows {
             r.offsets.push(r.data.len() as u32);
         }
         r
+    }
+
+    /// Rows `0..n` given by `row`, in one allocation per array (sizes are summed first).
+    pub fn from_fn<'a>(n: usize, row: impl Fn(usize) -> &'a [u32]) -> Rows {
+        let total: usize = (0..n).map(|i| row(i).len()).sum();
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut data = Vec::with_capacity(total);
+        offsets.push(0);
+        for i in 0..n {
+            data.extend_from_slice(row(i));
+            offsets.push(data.len() as u32);
+        }
+        Rows { offsets, data }
+    }
+
+    /// The transpose of `n_sources` rows given by `source`: row `t` of the result lists, in
+    /// ascending order, every source whose row holds `t`. Two counting passes, no per-row
+    /// allocation (search views and heuristics are built once per local search).
+    ///
+    /// ```
+    /// use plahx_core::search::task::Rows;
+    /// let pre = Rows::from_rows([&[1u32, 2][..], &[2], &[]].into_iter());
+    /// let of = Rows::transposed(3, pre.len(), |a| pre.row(a));
+    /// assert_eq!((of.row(0), of.row(1), of.row(2)), (&[][..], &[0][..], &[0, 1][..]));
+    /// ```
+    pub fn transposed<'a>(
+        n_targets: usize,
+        n_sources: usize,
+        source: impl Fn(usize) -> &'a [u32],
+    ) -> Rows {
+        let mut offsets = vec![0u32; n_targets + 1];
+        for s in 0..n_sources {
+            for &t in source(s) {
+                offsets[t as usize + 1] += 1;
+            }
+        }
+        for i in 1..offsets.len() {
+            offsets[i] += offsets[i - 1];
+        }
+        let mut fill = offsets[..n_targets].to_vec();
+        let mut data = vec![0u32; offsets[n_targets] as usize];
+        for s in 0..n_sources {
+            for &t in source(s) {
+                data[fill[t as usize] as usize] = s as u32;
+                fill[t as usize] += 1;
+            }
+        }
+        Rows { offsets, data }
     }
 
     #[inline(always)]
@@ -95,12 +145,14 @@ impl<'g> SearchTask<'g> {
         actions.sort_unstable();
         actions.dedup();
         let a = |i: &u32| &ground.actions[*i as usize];
+        let at = |k: usize| &ground.actions[actions[k] as usize];
+        let n = actions.len();
         SearchTask {
             ground,
-            pre: Rows::from_rows(actions.iter().map(|i| a(i).pre.as_slice())),
-            pre_neg: Rows::from_rows(actions.iter().map(|i| a(i).pre_neg.as_slice())),
-            add: Rows::from_rows(actions.iter().map(|i| a(i).add.as_slice())),
-            del: Rows::from_rows(actions.iter().map(|i| a(i).del.as_slice())),
+            pre: Rows::from_fn(n, |k| &at(k).pre),
+            pre_neg: Rows::from_fn(n, |k| &at(k).pre_neg),
+            add: Rows::from_fn(n, |k| &at(k).add),
+            del: Rows::from_fn(n, |k| &at(k).del),
             cost: actions.iter().map(|i| a(i).cost).collect(),
             has_negative_preconditions: actions.iter().any(|i| !a(i).pre_neg.is_empty()),
             words: words_for(ground.facts.len()),

@@ -64,3 +64,15 @@ pub fn run(a: BenchArgs) -> Exit {
         BenchCommand::Cluster(a) => cluster::run(a),
     }
 }
+
+/// The distinct group names of `rows` in order of first appearance (rows of one group need
+/// not be adjacent: the sweep engine finishes jobs largest first).
+fn groups_in_order<'a>(groups: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for g in groups {
+        if !out.iter().any(|o| o == g) {
+            out.push(g.to_string());
+        }
+    }
+    out
+}

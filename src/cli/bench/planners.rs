@@ -92,6 +92,10 @@ struct Summary {
     /// Σ cpu / Σ lama-first cpu over instances both solved.
     cpu_ratio_to_lama: Option<f64>,
     search_ratio_to_lama: Option<f64>,
+    /// Σ cpu / Σ our A*'s cpu, and the same for search seconds, over instances both solved
+    /// (issue 8's target on the paper's domains: ≤ 3).
+    cpu_ratio_to_astar: Option<f64>,
+    search_ratio_to_astar: Option<f64>,
     from_population: Option<usize>,
 }
 
@@ -270,25 +274,28 @@ pub fn run(a: PlannersArgs) -> Exit {
 }
 
 fn summarise(rows: &[Row]) -> Vec<Summary> {
-    let mut groups: Vec<String> = rows.iter().map(|r| r.group.clone()).collect();
-    groups.dedup();
+    let groups = super::groups_in_order(rows.iter().map(|r| r.group.as_str()));
     let mut out = Vec::new();
     for g in &groups {
         let mine: Vec<&Row> = rows.iter().filter(|r| &r.group == g).collect();
         for (pi, &p) in PLANNERS.iter().enumerate() {
-            let lama = 3;
+            let (astar, lama) = (1, 3);
             let solved = mine.iter().filter(|r| r.runs[pi].length.is_some()).count();
-            let both: Vec<&&Row> = mine
-                .iter()
-                .filter(|r| r.runs[pi].length.is_some() && r.runs[lama].length.is_some())
-                .collect();
+            let solved_with = |other: usize| -> Vec<&&Row> {
+                mine.iter()
+                    .filter(|r| r.runs[pi].length.is_some() && r.runs[other].length.is_some())
+                    .collect()
+            };
+            let both = solved_with(lama);
             let sum = |rs: &[&&Row], i: usize, f: fn(&Run) -> Option<f64>| {
                 rs.iter().map(|r| f(&r.runs[i]).unwrap_or(0.0)).sum::<f64>()
             };
-            let ratio = |f: fn(&Run) -> Option<f64>| {
-                let l = sum(&both, lama, f);
-                (l > 0.0).then(|| sum(&both, pi, f) / l)
+            let ratio_to = |other: usize, f: fn(&Run) -> Option<f64>| {
+                let rows = solved_with(other);
+                let l = sum(&rows, other, f);
+                (l > 0.0).then(|| sum(&rows, pi, f) / l)
             };
+            let ratio = |f: fn(&Run) -> Option<f64>| ratio_to(lama, f);
             out.push(Summary {
                 group: g.clone(),
                 planner: p.into(),
@@ -302,6 +309,8 @@ fn summarise(rows: &[Row]) -> Vec<Summary> {
                 cpu_s: mine.iter().map(|r| r.runs[pi].cpu_s.unwrap_or(0.0)).sum(),
                 cpu_ratio_to_lama: ratio(|r| r.cpu_s),
                 search_ratio_to_lama: ratio(|r| r.search_s),
+                cpu_ratio_to_astar: ratio_to(astar, |r| r.cpu_s),
+                search_ratio_to_astar: ratio_to(astar, |r| r.search_s),
                 from_population: (p == "plahx").then(|| {
                     mine.iter()
                         .filter(|r| r.runs[pi].source.as_deref() == Some("population"))
@@ -331,7 +340,7 @@ fn print_tables(rows: &[Row], summaries: &[Summary]) {
     }
     println!("\n(cells: plan length and CPU seconds from parsing to validated plan; FD: its process tree)\n");
     println!(
-        "{:<18} {:<14} {:>7} {:>9} {:>12} {:>10} {:>12} {:>14}",
+        "{:<18} {:<14} {:>7} {:>9} {:>12} {:>10} {:>12} {:>10} {:>13} {:>14}",
         "group",
         "planner",
         "solved",
@@ -339,20 +348,23 @@ fn print_tables(rows: &[Row], summaries: &[Summary]) {
         "CPU s",
         "CPU/lama",
         "search/lama",
+        "CPU/astar",
+        "search/astar",
         "from population"
     );
+    let cell = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.2}"));
     for s in summaries {
         println!(
-            "{:<18} {:<14} {:>7} {:>9} {:>12.3} {:>10} {:>12} {:>14}",
+            "{:<18} {:<14} {:>7} {:>9} {:>12.3} {:>10} {:>12} {:>10} {:>13} {:>14}",
             s.group,
             s.planner,
             format!("{}/{}", s.solved, s.instances),
             format!("{}/{}", s.not_longer_than_lama, s.both_solved_with_lama),
             s.cpu_s,
-            s.cpu_ratio_to_lama
-                .map_or("-".into(), |x| format!("{x:.2}")),
-            s.search_ratio_to_lama
-                .map_or("-".into(), |x| format!("{x:.2}")),
+            cell(s.cpu_ratio_to_lama),
+            cell(s.search_ratio_to_lama),
+            cell(s.cpu_ratio_to_astar),
+            cell(s.search_ratio_to_astar),
             s.from_population.map_or(String::new(), |n| n.to_string())
         );
     }

@@ -184,8 +184,7 @@ fn compare(a: &ScaleArgs, shared: &Path, insts: &[Instance], config: &PlahxConfi
     if a.work_dir.is_none() {
         let _ = std::fs::remove_dir_all(&work);
     }
-    let mut groups: Vec<String> = rows.iter().map(|r| r.group.clone()).collect();
-    groups.dedup();
+    let groups = super::groups_in_order(rows.iter().map(|r| r.group.as_str()));
     let mut summaries: Vec<Summary> = groups
         .iter()
         .map(|g| {
