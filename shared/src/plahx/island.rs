@@ -6,7 +6,8 @@
 //! 1. absorb the mail (migrants by fair replacement, other islands' conflicts with ρ(m));
 //! 2. evaluate every member: the subspace genome ∪ critical is searched by A* + hFF under the
 //!    generation's bound, once per distinct subspace, unless the memo of earlier generations
-//!    already answers it;
+//!    already answers it; once a search returns a plan at LM-cut(s_I), the optimum, the
+//!    members after it are skipped and the island stops (the run ends at this barrier);
 //! 3. report plans, apply and report this generation's conflicts, and send emigrants;
 //! 4. replace each member by its offspring (pairwise union, compatibility-guided sampling,
 //!    mutation; with `variation = "directed"`, failed members grow by their wanted actions
