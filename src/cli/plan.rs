@@ -134,7 +134,8 @@ pub(crate) struct PlahxFlags {
     /// M: maximum generations [paper: 100].
     #[arg(long, value_name = "M")]
     generations: Option<usize>,
-    /// N_stop: stop when the archive holds this many plans [paper: 2].
+    /// N_stop: stop when the archive holds this many plans, 0 = never [default: 0, an anytime
+    /// run; paper: 2].
     #[arg(long, value_name = "N")]
     stop_after: Option<usize>,
     /// p_mut = BASE + (M − m)/(DIVISOR·M): the base [paper: 0.05].

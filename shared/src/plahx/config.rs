@@ -9,7 +9,7 @@
 //! population = 20          # N_pop
 //! max_subspace = "half"    # l_max: "half" = ⌊|A|/2⌋, or a number
 //! generations = 100        # M
-//! stop_after = 2           # N_stop
+//! stop_after = 0           # N_stop (the paper: 2); 0 = no N_stop stop (anytime)
 //! mutation_base = 0.05     # p_mut = mutation_base + (M − m)/(mutation_divisor · M)
 //! mutation_divisor = 10.0
 //! rho0 = 0.1               # ρ = rho0 · e^(−rho_decay · m)
@@ -195,7 +195,8 @@ pub struct PlahxConfig {
     pub max_subspace: SubspaceLimit,
     /// M: the maximum number of generations.
     pub generations: usize,
-    /// N_stop: stop once the archive holds this many plans.
+    /// N_stop: stop once the archive holds this many plans; 0 = never (the default, an
+    /// anytime run that stops at a proven optimum, the stall stop or a budget; the paper: 2).
     pub stop_after: usize,
     /// p_mut = mutation_base + (M − m) / (mutation_divisor · M).
     pub mutation_base: f64,
@@ -275,7 +276,7 @@ impl Default for PlahxConfig {
             population: 20,
             max_subspace: SubspaceLimit::default(),
             generations: 100,
-            stop_after: 2,
+            stop_after: 0,
             mutation_base: 0.05,
             mutation_divisor: 10.0,
             rho0: 0.1,
@@ -332,6 +333,7 @@ impl PlahxConfig {
             local_search: LocalSearch::Astar,
             effort: Effort::Fixed,
             stall_generations: 0,
+            stop_after: 2,
             fallback_search: FallbackSearch::Astar,
             eliminate_redundant: false,
             paper: true,
@@ -417,9 +419,6 @@ impl PlahxConfig {
         }
         if self.islands == 0 || self.islands > self.population {
             return bad("islands", "must be between 1 and the population size");
-        }
-        if self.stop_after == 0 {
-            return bad("stop_after", "must be at least 1");
         }
         if self.threads == 0 {
             return bad("threads", "must be at least 1");

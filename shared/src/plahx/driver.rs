@@ -202,7 +202,8 @@ impl<'t> Driver<'t> {
 
     fn stop_after_generation(&self) -> Option<StopReason> {
         let best = self.bound();
-        if self.report.archive.len() >= self.config.stop_after {
+        let n_stop = self.config.stop_after;
+        if n_stop > 0 && self.report.archive.len() >= n_stop {
             return Some(StopReason::ArchiveFull);
         }
         if self.lower_bound.is_some_and(|lb| best <= lb) {

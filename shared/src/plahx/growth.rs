@@ -4,7 +4,10 @@
 //! first of lowest h it evaluated, or s_I when even s_I was a dead end in the subspace) says
 //! where it got stuck; the relaxed plan from that state over *all* actions names the actions
 //! it would use next. Those not in the subspace are the member's `wanted` actions
-//! ([`missing_actions`]), and its offspring is its genome plus them ([`grown`]) instead of a
+//! ([`missing_actions`]); when the relaxed plans name none, the actions applicable in those
+//! states that the subspace lacks are wanted instead (the relaxation then cannot see what
+//! blocks the search, as in Hanoi, whose relaxed plans move each disc straight to its goal).
+//! The offspring is the genome plus the wanted actions ([`grown`]) instead of a
 //! uniform mutation: each failure adds what the relaxation says is missing, so a guided
 //! genome converges to a subspace that holds a plan within a few generations.
 //!
@@ -15,45 +18,57 @@
 use super::genome::ActionSpace;
 use super::guidance::relaxed_plan;
 use crate::heuristic::{Combine, RelaxedExploration};
+use crate::search::successor::SuccessorGenerator;
 use crate::search::SearchTask;
 
-/// The actions of the relaxed plans from `states` (by `all_actions`, an exploration over
-/// every action of the task) that `subspace` (ascending) lacks, ascending and distinct; empty
-/// when every state is a dead end even with all actions, or every relaxed plan is inside the
-/// subspace. The exploration is the caller's so that one serves many failed searches.
+/// What a failed search's subspace lacks, ascending and distinct: the actions of the relaxed
+/// plans from `states` (over every action of the task) that `subspace` (ascending) does not
+/// hold; or, when those plans lie wholly inside the subspace, the actions applicable in
+/// `states` that it does not hold (the relaxation then says nothing about what blocks the
+/// search, and the missing successors are where it stopped). Empty when neither names one.
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
-/// use plahx_core::heuristic::{Combine, RelaxedExploration};
-/// use plahx_core::plahx::missing_actions;
+/// use plahx_core::plahx::{missing_actions, FullRelaxation};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p) (q) (r)) (:action a :parameters () :precondition (p) :effect (q)) (:action b :parameters () :precondition (q) :effect (r)))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (r)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
 /// let view = SearchTask::new(&g);
-/// let mut all = RelaxedExploration::new(&view, Combine::Sum);
+/// let mut all = FullRelaxation::new(&view);
 /// assert_eq!(missing_actions(&mut all, &[1], &[&view.initial_state()]), vec![0]); // a is missing
 /// ```
 pub fn missing_actions(
-    all_actions: &mut RelaxedExploration,
+    all_actions: &mut FullRelaxation,
     subspace: &[u32],
     states: &[&[u64]],
 ) -> Vec<u32> {
-    debug_assert!(all_actions.task.is_complete());
+    let lacks = |a: &u32| subspace.binary_search(a).is_err();
+    let exploration = all_actions.exploration();
     let mut missing: Vec<u32> = states
         .iter()
-        .flat_map(|s| relaxed_plan(all_actions, s).unwrap_or_default())
-        .filter(|a| subspace.binary_search(a).is_err())
+        .flat_map(|s| relaxed_plan(exploration, s).unwrap_or_default())
+        .filter(lacks)
         .collect();
+    if missing.is_empty() {
+        let (view, successors, buffer) = all_actions.successors();
+        for s in states {
+            successors.applicable(view, s, buffer);
+            missing.extend(buffer.iter().filter(|a| lacks(a)));
+        }
+    }
     missing.sort_unstable();
     missing.dedup();
     missing
 }
 
-/// The exploration over every action that [`missing_actions`] needs, built on first use:
-/// one per thread and generation rather than one per failed search.
+/// The view of every action that [`missing_actions`] explores, with its relaxed exploration
+/// and successor generator built on first use: one per thread and generation rather than
+/// one per failed search. Local indices of a complete view are the global ones.
 pub struct FullRelaxation<'v> {
     view: &'v SearchTask<'v>,
     exploration: Option<RelaxedExploration<'v>>,
+    successors: Option<SuccessorGenerator>,
+    applicable: Vec<u32>,
 }
 
 impl<'v> FullRelaxation<'v> {
@@ -63,13 +78,23 @@ impl<'v> FullRelaxation<'v> {
         FullRelaxation {
             view,
             exploration: None,
+            successors: None,
+            applicable: Vec::new(),
         }
     }
 
-    pub fn get(&mut self) -> &mut RelaxedExploration<'v> {
+    fn exploration(&mut self) -> &mut RelaxedExploration<'v> {
         let view = self.view;
         self.exploration
             .get_or_insert_with(|| RelaxedExploration::new(view, Combine::Sum))
+    }
+
+    fn successors(&mut self) -> (&SearchTask<'v>, &SuccessorGenerator, &mut Vec<u32>) {
+        let view = self.view;
+        let successors = self
+            .successors
+            .get_or_insert_with(|| SuccessorGenerator::new(view));
+        (view, successors, &mut self.applicable)
     }
 }
 
@@ -124,4 +149,45 @@ pub fn plan_genome(space: &ActionSpace, plan: &[u32], fallback: &[u32]) -> Vec<u
     }
     genome.truncate(space.max_len);
     genome
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ground::ground;
+    use crate::pddl::{parse_task, SourceFile};
+
+    #[test]
+    fn when_the_relaxation_names_nothing_missing_the_missing_successors_are_wanted() {
+        // From {p}: the relaxed plan is {use, swap}; the subspace holds both, so the
+        // relaxation has nothing to say. `detour` is applicable and missing.
+        let d = SourceFile::new(
+            "d",
+            "(define (domain d) (:predicates (p) (q) (g) (z))
+              (:action use :parameters () :precondition (and (p) (q)) :effect (g))
+              (:action swap :parameters () :precondition (p) :effect (and (q) (not (p))))
+              (:action detour :parameters () :precondition (p) :effect (z))
+              (:action back :parameters () :precondition (z) :effect (p)))",
+        );
+        let p = SourceFile::new(
+            "p",
+            "(define (problem p) (:domain d) (:init (p)) (:goal (g)))",
+        );
+        let g = ground(&parse_task(&d, &p).unwrap().0);
+        let id = |n: &str| g.action_by_name(n).unwrap();
+        let mut subspace = vec![id("(use)"), id("(swap)")];
+        subspace.sort_unstable();
+        let view = SearchTask::new(&g);
+        let mut all = FullRelaxation::new(&view);
+        let init = view.initial_state();
+        assert_eq!(
+            missing_actions(&mut all, &subspace, &[&init]),
+            vec![id("(detour)")]
+        );
+        // With the relaxed plan's `swap` missing, the relaxation names it, and only it.
+        assert_eq!(
+            missing_actions(&mut all, &[id("(use)")], &[&init]),
+            vec![id("(swap)")]
+        );
+    }
 }

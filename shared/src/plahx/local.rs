@@ -145,7 +145,7 @@ pub fn local_search(
             .chain(&r.dead_ends)
             .map(Vec::as_slice)
             .collect();
-        missing_actions(growth.get(), subspace, &states)
+        missing_actions(growth, subspace, &states)
     } else {
         Vec::new()
     };
