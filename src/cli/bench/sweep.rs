@@ -73,6 +73,8 @@ fn spec(a: &SweepArgs) -> Spec {
     let ints = |v: &[usize]| v.iter().map(|&x| toml::Value::Integer(x as i64)).collect();
     let mut plahx = toml::Table::new();
     plahx.insert("islands".into(), 1.into());
+    // The figures' termination: the paper's N_stop (the default has none).
+    plahx.insert("stop_after".into(), 2.into());
     plahx.insert("fallback".into(), a.fallback.into());
     if !a.fallback {
         // The pure method returns the population's plan unpolished.
