@@ -72,8 +72,8 @@ impl<'t> LmCut<'t> {
                 &goal_row
             }
         };
-        let pre = Rows::from_rows((0..n_ops).map(pre_row));
-        let add = Rows::from_rows((0..n_ops).map(add_row));
+        let pre = Rows::from_fn(n_ops, pre_row);
+        let add = Rows::from_fn(n_ops, add_row);
         let mut base_cost: Vec<u32> = (0..task.num_actions()).map(|a| task.cost(a)).collect();
         base_cost.push(0);
         let precondition_of = Rows::transposed(n + 2, n_ops, |op| pre.row(op));

@@ -65,6 +65,8 @@ pub trait RunObserver {
 pub struct Driver<'t> {
     observer: Option<Box<dyn RunObserver + 't>>,
     task: &'t GroundTask,
+    /// The search view over every action (plan elimination, fallback, polishing).
+    view: SearchTask<'t>,
     config: &'t PlahxConfig,
     started: Instant,
     cpu_started: f64,
@@ -84,6 +86,7 @@ pub struct Driver<'t> {
 impl<'t> Driver<'t> {
     pub fn new(task: &'t GroundTask, config: &'t PlahxConfig, limits: &RunLimits) -> Driver<'t> {
         let started = Instant::now();
+        let view = SearchTask::new(task);
         let l_max = config.max_subspace.resolve(task.actions.len());
         let space = super::genome::ActionSpace::new(task, l_max);
         let guidance = if needs_guidance(config) {
@@ -96,13 +99,13 @@ impl<'t> Driver<'t> {
         } else if needs_guidance(config) {
             guidance.lmcut
         } else {
-            let view = SearchTask::new(task);
             LmCut::new(&view).evaluate(&view.initial_state())
         };
         let budgets = Budgets::new(config, &guidance, task.actions.len());
         Driver {
             observer: None,
             task,
+            view,
             config,
             started,
             cpu_started: process_cpu_seconds(),
@@ -314,7 +317,7 @@ impl<'t> Driver<'t> {
     /// already; a cheaper plan lowers f_global.
     fn archive(&mut self, plan: Vec<u32>, cost: u32, source: PlanSource, generation: u32) {
         let (plan, cost) = if self.config.eliminate_redundant {
-            let short = eliminate_redundant_actions(self.task, &plan);
+            let short = eliminate_redundant_actions(&self.view, &plan);
             let short_cost = self.plan_cost(&short);
             self.report.eliminated_steps += plan.len() - short.len();
             (short, short_cost)
@@ -431,8 +434,6 @@ impl<'t> Driver<'t> {
         greedy: bool,
         source: PlanSource,
     ) -> SearchResult {
-        let view = SearchTask::new(self.task);
-        let mut h = FfHeuristic::new(&view);
         let options = SearchOptions {
             limits: Limits {
                 time: self
@@ -446,10 +447,11 @@ impl<'t> Driver<'t> {
             preferred_operators: greedy,
             ..SearchOptions::default()
         };
+        let mut h = FfHeuristic::new(&self.view);
         let r = if greedy {
-            gbfs(&view, &mut h, &options)
+            gbfs(&self.view, &mut h, &options)
         } else {
-            astar(&view, &mut h, &options)
+            astar(&self.view, &mut h, &options)
         };
         self.report.generated += r.stats.generated;
         self.report.evaluated += r.stats.evaluated;

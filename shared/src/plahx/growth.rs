@@ -29,16 +29,16 @@ use crate::search::SearchTask;
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
-/// use plahx_core::plahx::{missing_actions, FullRelaxation};
+/// use plahx_core::plahx::{missing_actions, GrowthWorkspace};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p) (q) (r)) (:action a :parameters () :precondition (p) :effect (q)) (:action b :parameters () :precondition (q) :effect (r)))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (r)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
 /// let view = SearchTask::new(&g);
-/// let mut all = FullRelaxation::new(&view);
+/// let mut all = GrowthWorkspace::new(&view);
 /// assert_eq!(missing_actions(&mut all, &[1], &[&view.initial_state()]), vec![0]); // a is missing
 /// ```
 pub fn missing_actions(
-    all_actions: &mut FullRelaxation,
+    all_actions: &mut GrowthWorkspace,
     subspace: &[u32],
     states: &[&[u64]],
 ) -> Vec<u32> {
@@ -64,18 +64,18 @@ pub fn missing_actions(
 /// The view of every action that [`missing_actions`] explores, with its relaxed exploration
 /// and successor generator built on first use: one per thread and generation rather than
 /// one per failed search. Local indices of a complete view are the global ones.
-pub struct FullRelaxation<'v> {
+pub struct GrowthWorkspace<'v> {
     view: &'v SearchTask<'v>,
     exploration: Option<RelaxedExploration<'v>>,
     successors: Option<SuccessorGenerator>,
     applicable: Vec<u32>,
 }
 
-impl<'v> FullRelaxation<'v> {
+impl<'v> GrowthWorkspace<'v> {
     /// `view` must hold every action of the task.
-    pub fn new(view: &'v SearchTask<'v>) -> FullRelaxation<'v> {
+    pub fn new(view: &'v SearchTask<'v>) -> GrowthWorkspace<'v> {
         assert!(view.is_complete(), "growth explores over every action");
-        FullRelaxation {
+        GrowthWorkspace {
             view,
             exploration: None,
             successors: None,
@@ -178,7 +178,7 @@ mod tests {
         let mut subspace = vec![id("(use)"), id("(swap)")];
         subspace.sort_unstable();
         let view = SearchTask::new(&g);
-        let mut all = FullRelaxation::new(&view);
+        let mut all = GrowthWorkspace::new(&view);
         let init = view.initial_state();
         assert_eq!(
             missing_actions(&mut all, &subspace, &[&init]),

@@ -23,7 +23,7 @@ use super::conflicts::{ConflictEvent, ConflictRecorder};
 use super::effort::Budgets;
 use super::error::PlahxError;
 use super::genome::ActionSpace;
-use super::growth::{grown, plan_genome, FullRelaxation};
+use super::growth::{grown, plan_genome, GrowthWorkspace};
 use super::guidance::Guidance;
 use super::local::{local_search, Fitness, LocalLimits, LocalResult};
 use super::memo::{subspace_key, Memo, MemoEntry};
@@ -240,7 +240,7 @@ impl Island {
         let m = step.generation as usize;
         self.absorb(inbox, m, ctx);
         let deadline = step.time_left.map(|t| Instant::now() + t);
-        let (verdicts, searches) = self.evaluate(ctx, step, deadline);
+        let (verdicts, searches, proved_optimum) = self.evaluate(ctx, step, deadline);
         let mut stats = GenerationStats::default();
         let mut outputs = Vec::new();
         let directed = ctx.config.variation == Variation::Directed;
@@ -317,11 +317,6 @@ impl Island {
                 migrants: select_best(&self.members, ctx.config.migrants),
             });
         }
-        let proved_optimum = ctx.proven_optimum().is_some_and(|lb| {
-            outputs
-                .iter()
-                .any(|o| matches!(o, OutputSignal::PlanFound { cost, .. } if *cost <= lb))
-        });
         if proved_optimum {
             // The run ends at this barrier; offspring would never be evaluated.
             self.stopped = true;
@@ -359,13 +354,14 @@ impl Island {
     }
 
     /// Decides how each member is evaluated, and runs the searches (in parallel when the
-    /// context says so). Only earlier generations' memo entries are read.
+    /// context says so); also whether one of them proved the optimum. Only earlier
+    /// generations' memo entries are read.
     fn evaluate(
         &mut self,
         ctx: &IslandContext,
         step: &GenerationStep,
         deadline: Option<Instant>,
-    ) -> (Vec<Verdict>, Vec<LocalResult>) {
+    ) -> (Vec<Verdict>, Vec<LocalResult>, bool) {
         let mut verdicts = Vec::with_capacity(self.members.len());
         let mut jobs: Vec<(u64, Vec<u32>)> = Vec::new();
         let mut first: FxHashMap<u64, usize> = FxHashMap::default();
@@ -392,7 +388,7 @@ impl Island {
         // are dropped, so the outcome does not depend on how threads interleave.
         let optimum = ctx.proven_optimum();
         let proven_at = AtomicUsize::new(usize::MAX);
-        let search = |growth: &mut FullRelaxation,
+        let search = |growth: &mut GrowthWorkspace,
                       (j, (_, subspace)): (usize, &(u64, Vec<u32>))|
          -> Option<LocalResult> {
             if stopping() || j > proven_at.load(Ordering::Relaxed) {
@@ -428,10 +424,10 @@ impl Island {
         let mut results: Vec<Option<LocalResult>> = if ctx.parallel {
             jobs.par_iter()
                 .enumerate()
-                .map_init(|| FullRelaxation::new(&ctx.full_view), search)
+                .map_init(|| GrowthWorkspace::new(&ctx.full_view), search)
                 .collect()
         } else {
-            let mut growth = FullRelaxation::new(&ctx.full_view);
+            let mut growth = GrowthWorkspace::new(&ctx.full_view);
             jobs.iter()
                 .enumerate()
                 .map(|job| search(&mut growth, job))
@@ -473,7 +469,7 @@ impl Island {
                 }
             }
         }
-        (verdicts, searches)
+        (verdicts, searches, proven_at != usize::MAX)
     }
 
     /// The wanted actions the memo remembers for member `i`'s subspace.

@@ -5,7 +5,7 @@
 
 use super::config::LocalSearch;
 use super::conflicts::ConflictEvent;
-use super::growth::{missing_actions, FullRelaxation};
+use super::growth::{missing_actions, GrowthWorkspace};
 use crate::ground::GroundTask;
 use crate::heuristic::FfHeuristic;
 use crate::search::{astar, gbfs, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
@@ -79,7 +79,7 @@ pub struct LocalLimits {
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
-/// use plahx_core::plahx::{local_search, FullRelaxation, LocalLimits};
+/// use plahx_core::plahx::{local_search, GrowthWorkspace, LocalLimits};
 /// use plahx_core::search::{SearchTask, SharedBound};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b c)) (:goal (at c)))");
@@ -88,7 +88,7 @@ pub struct LocalLimits {
 ///     observe_conflicts: false, algorithm: Default::default(), grow: false };
 /// let all: Vec<u32> = (0..g.actions.len() as u32).collect();
 /// let view = SearchTask::new(&g);
-/// let mut growth = FullRelaxation::new(&view);
+/// let mut growth = GrowthWorkspace::new(&view);
 /// let unbounded = local_search(&g, &all, &SharedBound::unbounded(), &limits, &mut growth);
 /// assert_eq!(unbounded.fitness.score, 2);
 /// let pruned = local_search(&g, &all, &SharedBound::new(2), &limits, &mut growth);
@@ -99,7 +99,7 @@ pub fn local_search(
     subspace: &[u32],
     bound: &SharedBound,
     limits: &LocalLimits,
-    growth: &mut FullRelaxation,
+    growth: &mut GrowthWorkspace,
 ) -> LocalResult {
     let view = SearchTask::restricted(task, subspace);
     let mut h = FfHeuristic::new(&view);

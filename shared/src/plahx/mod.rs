@@ -51,7 +51,7 @@ pub use driver::{run, Driver, RunObserver};
 pub use effort::Budgets;
 pub use error::{ErrorClass, PlahxError};
 pub use genome::{weighted_sample, ActionSpace};
-pub use growth::{grown, missing_actions, plan_genome, FullRelaxation};
+pub use growth::{grown, missing_actions, plan_genome, GrowthWorkspace};
 pub use guidance::{relaxed_plan, Guidance};
 pub use island::{needs_guidance, Island, IslandContext, Member};
 pub use local::{local_search, search_conflicts, Fitness, LocalLimits, LocalResult};

@@ -821,10 +821,11 @@ fn archived_plans_lose_their_redundant_steps() {
     };
     let r = run(&g, &config, &RunLimits::default()).unwrap();
     assert!(r.eliminated_steps > 0, "{r:?}");
+    let view = crate::search::SearchTask::new(&g);
     for archived in &r.archive {
         let end = g.simulate(&archived.plan).unwrap();
         assert!(g.is_goal(&end));
-        let again = crate::search::eliminate_redundant_actions(&g, &archived.plan);
+        let again = crate::search::eliminate_redundant_actions(&view, &archived.plan);
         assert_eq!(
             again, archived.plan,
             "an archived plan still had redundant steps"

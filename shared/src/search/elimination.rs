@@ -10,70 +10,73 @@
 //! the search that produced the plan, and the result is never longer or costlier than the
 //! input (steps are only removed).
 
-use super::registry::{clear, holds, pack, set, words_for};
-use crate::ground::{GroundAction, GroundTask};
+use super::SearchTask;
 
-/// `plan` (action indices) without its redundant steps; the same plan when none is
-/// redundant or when it is not a valid plan of `task`.
+/// `plan` (action indices of `view`, which holds every action of its task) without its
+/// redundant steps; the same plan when none is redundant or when it is not a valid plan.
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
-/// use plahx_core::search::eliminate_redundant_actions;
+/// use plahx_core::search::{eliminate_redundant_actions, SearchTask};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b a) (link b c)) (:goal (at c)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
 /// let go = |x: &str, y: &str| g.action_by_name(&format!("(go {x} {y})")).unwrap();
 /// let detour = [go("a", "b"), go("b", "a"), go("a", "b"), go("b", "c")];
-/// assert_eq!(eliminate_redundant_actions(&g, &detour), vec![go("a", "b"), go("b", "c")]);
+/// let view = SearchTask::new(&g);
+/// assert_eq!(eliminate_redundant_actions(&view, &detour), vec![go("a", "b"), go("b", "c")]);
 /// ```
-pub fn eliminate_redundant_actions(task: &GroundTask, plan: &[u32]) -> Vec<u32> {
-    let words = words_for(task.facts.len());
-    let mut prefix = pack(&task.init, words);
+pub fn eliminate_redundant_actions(view: &SearchTask, plan: &[u32]) -> Vec<u32> {
+    assert!(view.is_complete(), "plans index every action of the task");
+    let init = view.initial_state();
+    let mut state = init.clone();
+    let mut next = init.clone();
+    // Applies `a` to `state` if it is applicable there.
+    let step = |state: &mut Vec<u64>, next: &mut Vec<u64>, a: u32| -> bool {
+        let applicable = view.is_applicable(a as usize, state);
+        if applicable {
+            view.apply_into(a as usize, state, next);
+            std::mem::swap(state, next);
+        }
+        applicable
+    };
     for &a in plan {
-        let action = &task.actions[a as usize];
-        if !applicable(action, &prefix) {
+        if !step(&mut state, &mut next, a) {
             return plan.to_vec();
         }
-        apply(action, &mut prefix);
     }
-    if !reaches_goal(task, &prefix) {
+    if !view.is_goal(&state) {
         return plan.to_vec();
     }
     let mut kept = plan.to_vec();
-    let mut trial = vec![0u64; words];
+    let mut prefix = init.clone();
     let mut removed = vec![false; kept.len()];
     let mut dropped = Vec::new();
     loop {
         let mut changed = false;
-        prefix.copy_from_slice(&pack(&task.init, words));
+        prefix.copy_from_slice(&init);
         removed.clear();
         removed.resize(kept.len(), false);
         for i in 0..kept.len() {
             if removed[i] {
                 continue;
             }
-            trial.copy_from_slice(&prefix);
+            state.copy_from_slice(&prefix);
             dropped.clear();
             dropped.push(i);
             for (j, &a) in kept.iter().enumerate().skip(i + 1) {
-                if removed[j] {
-                    continue;
-                }
-                let action = &task.actions[a as usize];
-                if applicable(action, &trial) {
-                    apply(action, &mut trial);
-                } else {
+                if !removed[j] && !step(&mut state, &mut next, a) {
                     dropped.push(j);
                 }
             }
-            if reaches_goal(task, &trial) {
+            if view.is_goal(&state) {
                 for &j in &dropped {
                     removed[j] = true;
                 }
                 changed = true;
             } else {
                 // Kept steps stay applicable: only removal sets that keep the rest valid go.
-                apply(&task.actions[kept[i] as usize], &mut prefix);
+                step(&mut prefix, &mut next, kept[i]);
             }
         }
         if !changed {
@@ -87,29 +90,10 @@ pub fn eliminate_redundant_actions(task: &GroundTask, plan: &[u32]) -> Vec<u32> 
     }
 }
 
-fn applicable(a: &GroundAction, state: &[u64]) -> bool {
-    a.pre.iter().all(|&f| holds(state, f)) && a.pre_neg.iter().all(|&f| !holds(state, f))
-}
-
-fn apply(a: &GroundAction, state: &mut [u64]) {
-    for &f in &a.del {
-        clear(state, f);
-    }
-    for &f in &a.add {
-        set(state, f);
-    }
-}
-
-fn reaches_goal(task: &GroundTask, state: &[u64]) -> bool {
-    task.unsolvable.is_none()
-        && task.goal.iter().all(|&f| holds(state, f))
-        && task.goal_neg.iter().all(|&f| !holds(state, f))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ground::ground;
+    use crate::ground::{ground, GroundTask};
     use crate::pddl::{parse_task, SourceFile};
 
     fn blocks() -> GroundTask {
@@ -134,7 +118,7 @@ mod tests {
             a("(pick-up a)"),
             a("(stack a b)"),
         ];
-        let short = eliminate_redundant_actions(&g, &plan);
+        let short = eliminate_redundant_actions(&SearchTask::new(&g), &plan);
         assert_eq!(short, vec![a("(pick-up a)"), a("(stack a b)")]);
         assert!(g.is_goal(&g.simulate(&short).unwrap()));
     }
@@ -144,8 +128,12 @@ mod tests {
         let g = blocks();
         let a = |n: &str| g.action_by_name(n).unwrap();
         let tight = [a("(pick-up a)"), a("(stack a b)")];
-        assert_eq!(eliminate_redundant_actions(&g, &tight), tight.to_vec());
+        let view = SearchTask::new(&g);
+        assert_eq!(eliminate_redundant_actions(&view, &tight), tight.to_vec());
         let invalid = [a("(stack a b)")];
-        assert_eq!(eliminate_redundant_actions(&g, &invalid), invalid.to_vec());
+        assert_eq!(
+            eliminate_redundant_actions(&view, &invalid),
+            invalid.to_vec()
+        );
     }
 }

@@ -17,20 +17,6 @@ pub struct Rows {
 }
 
 impl Rows {
-    pub fn from_rows<'a>(rows: impl Iterator<Item = &'a [u32]>) -> Rows {
-        let mut offsets = Vec::with_capacity(rows.size_hint().0 + 1);
-        offsets.push(0);
-        let mut r = Rows {
-            offsets,
-            data: Vec::new(),
-        };
-        for row in rows {
-            r.data.extend_from_slice(row);
-            r.offsets.push(r.data.len() as u32);
-        }
-        r
-    }
-
     /// Rows `0..n` given by `row`, in one allocation per array (sizes are summed first).
     pub fn from_fn<'a>(n: usize, row: impl Fn(usize) -> &'a [u32]) -> Rows {
         let total: usize = (0..n).map(|i| row(i).len()).sum();
@@ -50,7 +36,8 @@ impl Rows {
     ///
     /// ```
     /// use plahx_core::search::task::Rows;
-    /// let pre = Rows::from_rows([&[1u32, 2][..], &[2], &[]].into_iter());
+    /// let rows: [&[u32]; 3] = [&[1, 2], &[2], &[]];
+    /// let pre = Rows::from_fn(3, |a| rows[a]);
     /// let of = Rows::transposed(3, pre.len(), |a| pre.row(a));
     /// assert_eq!((of.row(0), of.row(1), of.row(2)), (&[][..], &[0][..], &[0, 1][..]));
     /// ```
@@ -91,7 +78,7 @@ impl Rows {
     #[inline(always)]
     pub unsafe fn row_unchecked(&self, i: usize) -> &[u32] {
         debug_assert!(i < self.len());
-        // SAFETY: offsets are monotone and end at data.len() (see `from_rows`); i + 1 is a
+        // SAFETY: offsets are monotone and end at data.len() (see `from_fn`); i + 1 is a
         // valid offset index by the caller's contract.
         unsafe {
             let lo = *self.offsets.get_unchecked(i) as usize;

@@ -295,7 +295,6 @@ fn summarise(rows: &[Row]) -> Vec<Summary> {
                 let l = sum(&rows, other, f);
                 (l > 0.0).then(|| sum(&rows, pi, f) / l)
             };
-            let ratio = |f: fn(&Run) -> Option<f64>| ratio_to(lama, f);
             out.push(Summary {
                 group: g.clone(),
                 planner: p.into(),
@@ -307,8 +306,8 @@ fn summarise(rows: &[Row]) -> Vec<Summary> {
                     .count(),
                 both_solved_with_lama: both.len(),
                 cpu_s: mine.iter().map(|r| r.runs[pi].cpu_s.unwrap_or(0.0)).sum(),
-                cpu_ratio_to_lama: ratio(|r| r.cpu_s),
-                search_ratio_to_lama: ratio(|r| r.search_s),
+                cpu_ratio_to_lama: ratio_to(lama, |r| r.cpu_s),
+                search_ratio_to_lama: ratio_to(lama, |r| r.search_s),
                 cpu_ratio_to_astar: ratio_to(astar, |r| r.cpu_s),
                 search_ratio_to_astar: ratio_to(astar, |r| r.search_s),
                 from_population: (p == "plahx").then(|| {
