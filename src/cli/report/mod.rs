@@ -5,8 +5,10 @@
 //! intervals over seeds); for each grid parameter with several values (N_pop, l_max, islands,
 //! …) the plahx jobs' success, time, cost, |Ā^(i)|, PSCR and population share per domain
 //! against it — with `population` and `max_subspace` in the grid these are the paper's
-//! Figures 3–4; and the jobs that failed, with their reasons.
+//! Figures 3–4; the paper's Tables 3–4 (|A|, |Ā^(i)| and CPU time per domain, its published
+//! figures beside); and the jobs that failed, with their reasons.
 
+mod paper;
 pub mod plots;
 pub mod stats;
 
@@ -103,6 +105,7 @@ pub fn write_report(dir: &Path) -> Result<Report, ReportError> {
     plots::write(&planners_figure(&planners), &dir.join("fig-planners"))
         .map_err(ReportError::Output)?;
     md += "![planners](fig-planners.png)\n\n";
+    md += &paper::section(&planners);
     let mut parameters = Vec::new();
     for key in grid_keys(&lines) {
         let mut per_metric = Vec::new();
@@ -231,7 +234,7 @@ fn planners_section(rows: &[stats::PlannerRow]) -> String {
 }
 
 fn planners_csv(rows: &[stats::PlannerRow]) -> String {
-    let mut csv = String::from("group,planner,jobs,solved,success_mean,success_low,success_high,seconds_mean,seconds_low,seconds_high,cost_mean,cost_low,cost_high,population_share\n");
+    let mut csv = String::from("group,planner,jobs,solved,success_mean,success_low,success_high,seconds_mean,seconds_low,seconds_high,cost_mean,cost_low,cost_high,cpu_seconds_mean,cpu_seconds_low,cpu_seconds_high,population_share,actions_mean,effective_space_mean\n");
     let f = |i: &Option<Interval>| {
         i.as_ref().map_or(",,".to_string(), |i| {
             format!("{},{},{}", i.mean, i.low, i.high)
@@ -240,7 +243,7 @@ fn planners_csv(rows: &[stats::PlannerRow]) -> String {
     for r in rows {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{}",
             r.group,
             r.planner,
             r.jobs,
@@ -248,7 +251,11 @@ fn planners_csv(rows: &[stats::PlannerRow]) -> String {
             f(&Some(r.success)),
             f(&r.seconds),
             f(&r.cost),
-            r.population_share.map_or(String::new(), |p| p.to_string())
+            f(&r.cpu_seconds),
+            r.population_share.map_or(String::new(), |p| p.to_string()),
+            r.actions.map_or(String::new(), |i| i.mean.to_string()),
+            r.effective_space
+                .map_or(String::new(), |i| i.mean.to_string())
         );
     }
     csv

@@ -55,6 +55,20 @@ fn t975(df: usize) -> f64 {
     T.get(df.wrapping_sub(1)).copied().unwrap_or(1.96)
 }
 
+/// `metric` per seed over `lines`, then its mean and interval over the seeds; `None` when no
+/// seed has a value.
+pub fn over_seeds(lines: &[&ResultLine], metric: Metric) -> Option<Interval> {
+    let mut per_seed: BTreeMap<Option<u64>, Vec<&ResultLine>> = BTreeMap::new();
+    for l in lines {
+        per_seed.entry(l.seed).or_default().push(l);
+    }
+    let sample: Vec<f64> = per_seed
+        .values()
+        .filter_map(|ls| metric.value(ls))
+        .collect();
+    Interval::of(&sample)
+}
+
 /// What a report plots against a parameter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Metric {
@@ -71,6 +85,10 @@ pub enum Metric {
     /// Solved jobs whose plan came from the population (not the fallback or polishing), in
     /// percent of the solved ones.
     PopulationShare,
+    /// Mean CPU seconds of solved jobs (the paper's Table 4; not plotted).
+    CpuSeconds,
+    /// |A|: ground actions of the task, mean over jobs (the paper's Table 3; not plotted).
+    Actions,
 }
 
 pub const METRICS: [Metric; 6] = [
@@ -91,6 +109,8 @@ impl Metric {
             Metric::EffectiveSpace => "|Ā^(i)|",
             Metric::Pscr => "PSCR",
             Metric::PopulationShare => "population share (%)",
+            Metric::CpuSeconds => "CPU time (s)",
+            Metric::Actions => "|A|",
         }
     }
 
@@ -102,6 +122,8 @@ impl Metric {
             Metric::EffectiveSpace => "effective_space",
             Metric::Pscr => "pscr",
             Metric::PopulationShare => "population_share",
+            Metric::CpuSeconds => "cpu_seconds",
+            Metric::Actions => "actions",
         }
     }
 
@@ -127,6 +149,13 @@ impl Metric {
                     .collect(),
             ),
             Metric::Pscr => mean(lines.iter().filter_map(|l| l.pscr).collect()),
+            Metric::CpuSeconds => mean(solved.iter().filter_map(|l| l.cpu_seconds).collect()),
+            Metric::Actions => mean(
+                lines
+                    .iter()
+                    .filter_map(|l| l.ground_actions.map(|a| a as f64))
+                    .collect(),
+            ),
             Metric::PopulationShare => (!solved.is_empty()).then(|| {
                 let pop = solved
                     .iter()
@@ -184,15 +213,12 @@ pub fn by_parameter(lines: &[ResultLine], key: &str, metric: Metric) -> (Vec<Str
             let points = values
                 .iter()
                 .filter_map(|v| {
-                    let mut per_seed: BTreeMap<Option<u64>, Vec<&ResultLine>> = BTreeMap::new();
-                    for l in plahx.iter().filter(|l| l.group == g && &l.params[key] == v) {
-                        per_seed.entry(l.seed).or_default().push(l);
-                    }
-                    let sample: Vec<f64> = per_seed
-                        .values()
-                        .filter_map(|ls| metric.value(ls))
+                    let mine: Vec<&ResultLine> = plahx
+                        .iter()
+                        .copied()
+                        .filter(|l| l.group == g && &l.params[key] == v)
                         .collect();
-                    Interval::of(&sample).map(|i| (value_text(v), i))
+                    over_seeds(&mine, metric).map(|i| (value_text(v), i))
                 })
                 .collect();
             Series { group: g, points }
@@ -211,7 +237,11 @@ pub struct PlannerRow {
     pub success: Interval,
     pub seconds: Option<Interval>,
     pub cost: Option<Interval>,
+    pub cpu_seconds: Option<Interval>,
     pub population_share: Option<f64>,
+    /// |A| and |Ā^(i)| (plahx only): the paper's Table 3.
+    pub actions: Option<Interval>,
+    pub effective_space: Option<Interval>,
 }
 
 /// Every planner on every group, all its configurations together, spread over seeds.
@@ -228,20 +258,17 @@ pub fn planners(lines: &[ResultLine]) -> Vec<PlannerRow> {
                 .iter()
                 .filter(|l| l.group == g && l.planner == p)
                 .collect();
-            let mut per_seed: BTreeMap<Option<u64>, Vec<&ResultLine>> = BTreeMap::new();
-            for l in &mine {
-                per_seed.entry(l.seed).or_default().push(l);
-            }
-            let over = |m: Metric| {
-                let s: Vec<f64> = per_seed.values().filter_map(|ls| m.value(ls)).collect();
-                Interval::of(&s)
-            };
+            let over = |m: Metric| over_seeds(&mine, m);
+            let plahx_only = |m: Metric| (p == "plahx").then(|| over(m)).flatten();
             PlannerRow {
                 solved: mine.iter().filter(|l| l.status == "solved").count(),
                 jobs: mine.len(),
                 success: over(Metric::Success).expect("a group has lines"),
                 seconds: over(Metric::Seconds),
                 cost: over(Metric::Cost),
+                cpu_seconds: over(Metric::CpuSeconds),
+                actions: plahx_only(Metric::Actions),
+                effective_space: plahx_only(Metric::EffectiveSpace),
                 population_share: (p == "plahx")
                     .then(|| Metric::PopulationShare.value(&mine))
                     .flatten(),
