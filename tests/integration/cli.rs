@@ -592,18 +592,37 @@ fn logs_go_to_stderr_and_follow_rust_log() {
 }
 
 #[test]
-fn bench_compare_explains_missing_tools() {
+fn bench_compare_explains_missing_benchmarks_and_planner() {
     let dir = tempfile::tempdir().unwrap();
     let out = run(&["bench", "compare", "--shared", s(dir.path())]);
     assert_eq!(code(&out), 2);
     let err = stderr(&out);
     assert!(
-        err.contains("tools/run-baselines") && err.contains(s(dir.path())),
+        err.contains("benchmarks/") && err.contains(s(dir.path())),
         "{err}"
     );
+    std::fs::create_dir(dir.path().join("benchmarks")).unwrap();
+    let missing = dir.path().join("no-such-fast-downward.py");
+    let out = run(&[
+        "bench",
+        "compare",
+        "--shared",
+        s(dir.path()),
+        "--fast-downward",
+        s(&missing),
+    ]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains(s(&missing)), "{}", stderr(&out));
     let out = run(&["bench", "compare", "--help"]);
     let help = String::from_utf8_lossy(&out.stdout);
-    for flag in ["--shared", "--instances", "--repeat", "--timeout", "--json"] {
+    for flag in [
+        "--shared",
+        "--fast-downward",
+        "--instances",
+        "--repeat",
+        "--timeout",
+        "--json",
+    ] {
         assert!(help.contains(flag), "bench compare --help lacks {flag}");
     }
 }

@@ -16,12 +16,17 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// The Fast Downward configurations a job may name, and their driver arguments.
-pub const CONFIGURATIONS: [(&str, &[&str]); 5] = [
+/// `fd-lazy-greedy-ff-pref` is FD's closest relative of FF, the paper's LLM-P-FF.
+pub const CONFIGURATIONS: [(&str, &[&str]); 6] = [
     ("fd-lama-first", &["--alias", "lama-first"]),
     ("fd-astar-lmcut", &["--search", "astar(lmcut())"]),
     ("fd-astar-ff", &["--search", "astar(ff())"]),
     ("fd-gbfs-ff", &["--search", "eager_greedy([ff()])"]),
     ("fd-astar-blind", &["--search", "astar(blind())"]),
+    (
+        "fd-lazy-greedy-ff-pref",
+        &["--search", "lazy_greedy([ff()], preferred=[ff()])"],
+    ),
 ];
 
 /// The driver arguments of a configuration, `None` for an unknown name.
@@ -163,6 +168,9 @@ pub struct Outcome {
     pub generated: u64,
     pub search_seconds: f64,
     pub wall_seconds: f64,
+    /// CPU seconds of the driver and everything it ran (translator, search), from the
+    /// driver's own rusage: exact even when other threads of this process run searches too.
+    pub cpu_seconds: f64,
 }
 
 /// Runs configuration `planner` on the task's texts; `time_limit` in seconds.
@@ -227,14 +235,16 @@ fn run_in(
         .stderr(log)
         .process_group(0);
     let started = Instant::now();
-    let mut child = cmd
+    let child = cmd
         .spawn()
         .map_err(|e| format!("cannot start Fast Downward ({}): {e}", fd.driver.display()))?;
+    let pid = child.id() as libc::pid_t;
     // Its own limit counts CPU time; ours is the wall-clock net under it.
     let net = time_limit.map(|t| Duration::from_secs_f64(2.0 * t + 10.0));
-    let (status, stopped) = loop {
-        if let Some(s) = child.try_wait().map_err(|e| e.to_string())? {
-            break (Some(s), None);
+    let mut stopped = None;
+    let (code, cpu_seconds) = loop {
+        if let Some(ended) = reap(pid, false)? {
+            break ended;
         }
         let why = if cancel.load(Ordering::Relaxed) {
             Some(Ending::Cancelled)
@@ -246,15 +256,15 @@ fn run_in(
         if let Some(why) = why {
             // SAFETY: a negative pid names the child's own process group.
             unsafe {
-                libc::kill(-(child.id() as i32), libc::SIGKILL);
+                libc::kill(-pid, libc::SIGKILL);
             }
-            let _ = child.wait();
-            break (None, Some(why));
+            stopped = Some(why);
+            break reap(pid, true)?.unwrap_or((None, 0.0));
         }
         std::thread::sleep(Duration::from_millis(20));
     };
     let text = std::fs::read_to_string(dir.join("log.txt")).unwrap_or_default();
-    let ending = match (stopped, status.and_then(|s| s.code())) {
+    let ending = match (stopped, code) {
         (Some(e), _) => e,
         (None, Some(0..=3)) => match read_plan(&dir.join("plan.txt")) {
             Some(plan) => Ending::Plan(plan),
@@ -275,7 +285,31 @@ fn run_in(
         generated: last_number(&text, "] Generated ").unwrap_or(0.0) as u64,
         search_seconds: last_number(&text, "] Search time: ").unwrap_or(0.0),
         wall_seconds: started.elapsed().as_secs_f64(),
+        cpu_seconds,
     })
+}
+
+/// Reaps `pid` once it ended (waiting for it when `block`): its exit code (`None` after a
+/// signal) and the CPU seconds of it and the children it reaped. `wait4` instead of
+/// `Child::try_wait`, because only it returns the child's own rusage.
+fn reap(pid: libc::pid_t, block: bool) -> Result<Option<(Option<i32>, f64)>, String> {
+    let mut status = 0;
+    // SAFETY: wait4 writes only into the status and the zeroed rusage we pass.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let flags = if block { 0 } else { libc::WNOHANG };
+    let got = unsafe { libc::wait4(pid, &mut status, flags, &mut usage) };
+    if got == 0 {
+        return Ok(None);
+    }
+    if got < 0 {
+        return Err(format!(
+            "waiting for Fast Downward: {}",
+            std::io::Error::last_os_error()
+        ));
+    }
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    let code = libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status));
+    Ok(Some((code, t(usage.ru_utime) + t(usage.ru_stime))))
 }
 
 /// The ground action names of an IPC plan file (comments after `;` dropped).
@@ -319,20 +353,36 @@ pub fn cpu_seconds_with_children() -> f64 {
 /// our reading of the task, and the report is the JSON of `PlanReport` (plus `"fd"`, where
 /// the driver was found).
 pub fn run_job(spec: &plahx_proto::v1::JobSpec, cancel: &AtomicBool) -> Result<String, String> {
-    use plahx_core::pddl::{parse_task, SourceFile};
+    use plahx_core::pddl::SourceFile;
+    let d = SourceFile::new(spec.domain_name.clone(), spec.domain_pddl.clone());
+    let p = SourceFile::new(spec.problem_name.clone(), spec.problem_pddl.clone());
+    let fd = locate(None).map_err(|e| e.to_string())?;
+    let (report, _) = solve(&fd, &spec.planner, &d, &p, spec.time_limit_s, cancel)?;
+    let mut v = serde_json::to_value(&report).map_err(|e| e.to_string())?;
+    v["fd"] = serde_json::json!({ "driver": fd.driver, "found_by": fd.found_by });
+    serde_json::to_string(&v).map_err(|e| e.to_string())
+}
+
+/// Runs configuration `planner` on the task and checks its plan with our validator: a
+/// `PlanReport` whose plan, when `Solved`, passed it, and the run's [`Outcome`] (CPU time).
+pub fn solve(
+    fd: &FastDownward,
+    planner: &str,
+    domain: &plahx_core::pddl::SourceFile,
+    problem: &plahx_core::pddl::SourceFile,
+    time_limit: Option<f64>,
+    cancel: &AtomicBool,
+) -> Result<(plahx_core::planner::PlanReport, Outcome), String> {
     use plahx_core::planner::{accept_plan, PlanReport, Status};
     use plahx_core::search::{LimitKind, SearchStats};
     let started = Instant::now();
-    let d = SourceFile::new(spec.domain_name.clone(), spec.domain_pddl.clone());
-    let p = SourceFile::new(spec.problem_name.clone(), spec.problem_pddl.clone());
-    let (lifted, _) = parse_task(&d, &p).map_err(|e| e.to_string())?;
-    let fd = locate(None).map_err(|e| e.to_string())?;
+    let (lifted, _) = plahx_core::pddl::parse_task(domain, problem).map_err(|e| e.to_string())?;
     let out = run(
-        &fd,
-        &spec.planner,
-        &spec.domain_pddl,
-        &spec.problem_pddl,
-        spec.time_limit_s,
+        fd,
+        planner,
+        domain.text(),
+        problem.text(),
+        time_limit,
         cancel,
     )?;
     let mut report = PlanReport {
@@ -353,7 +403,7 @@ pub fn run_job(spec: &plahx_proto::v1::JobSpec, cancel: &AtomicBool) -> Result<S
         search: SearchStats::default(),
         plahx: None,
     };
-    match out.ending {
+    match out.ending.clone() {
         Ending::Plan(names) => accept_plan(&lifted, names, &mut report),
         Ending::Unsolvable => report.status = Status::Unsolvable,
         Ending::NoPlan => {}
@@ -372,9 +422,39 @@ pub fn run_job(spec: &plahx_proto::v1::JobSpec, cancel: &AtomicBool) -> Result<S
         }
     }
     report.total_seconds = started.elapsed().as_secs_f64();
-    let mut v = serde_json::to_value(&report).map_err(|e| e.to_string())?;
-    v["fd"] = serde_json::json!({ "driver": fd.driver, "found_by": fd.found_by });
-    serde_json::to_string(&v).map_err(|e| e.to_string())
+    Ok((report, out))
+}
+
+/// Fast Downward's translator alone (`--translate`) on the two files: its operator count.
+pub fn translator_operators(
+    fd: &FastDownward,
+    domain: &Path,
+    problem: &Path,
+    work: &Path,
+) -> Result<usize, String> {
+    std::fs::create_dir_all(work).map_err(|e| format!("{}: {e}", work.display()))?;
+    // The translator runs in `work` (it writes output.sas there): paths must not be relative.
+    let absolute = |p: &Path| std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()));
+    let out = fd
+        .command()
+        .arg("--translate")
+        .arg(absolute(domain)?)
+        .arg(absolute(problem)?)
+        .current_dir(work)
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", fd.driver.display()))?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .find_map(|l| l.strip_prefix("Translator operators: "))
+        .and_then(|n| n.trim().parse().ok())
+        .ok_or_else(|| {
+            format!(
+                "the translator printed no operator count for {} (exit {:?})",
+                problem.display(),
+                out.status.code()
+            )
+        })
 }
 
 #[cfg(test)]

@@ -5,16 +5,17 @@
 //! repetition builds the hFF evaluator and runs A* on the full ground task, timed with the CPU
 //! clock of this thread (the search is single-threaded). Building the heuristic is counted,
 //! which Fast Downward's "Search time" does not count; the comparison errs against us. Fast
-//! Downward runs through `../shared/tools/run-baselines … --planners fd-astar-ff`, whose
-//! `search_time_s` is FD's own "Search time" line (translation and preprocessing excluded);
-//! its `cpu_s` (the whole planner process tree) is shown too. Each side runs `--repeat` times,
+//! Downward (found as the workers find it: `--fast-downward`, `$FAST_DOWNWARD`, the
+//! `up-fast-downward` package) runs `astar(ff())`; its `search_time_s` is FD's own "Search
+//! time" line (translation and preprocessing excluded), and its `cpu_s` (driver, translator and
+//! search) is shown too; our validator checks its plan. Each side runs `--repeat` times,
 //! interleaved, and the medians are reported: FD's search on these instances takes
 //! milliseconds, where one noisy run can double a ratio.
 //!
 //! The target (issue 2): on every instance our search at least 1.5× faster than FD's, with a
 //! plan no longer than FD's.
 
-use super::baselines::{median, run_baseline, shared_dir, thread_cpu_seconds};
+use super::baselines::{fast_downward, median, run_fd, shared_dir, thread_cpu_seconds};
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::ground::{ground, GroundTask};
@@ -42,10 +43,14 @@ const TARGET_RATIO: f64 = 1.5;
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
-    /// The reference material (with `benchmarks/` and `tools/`). Default: `$PLAHX_SHARED`, else
+    /// The benchmark instances (a directory with `benchmarks/`). Default: `$PLAHX_SHARED`, else
     /// `../shared` from the current directory, else `../shared` beside this binary's repository.
     #[arg(long, value_name = "DIR")]
     shared: Option<PathBuf>,
+    /// Fast Downward's driver (fast-downward.py or an executable) [default: $FAST_DOWNWARD,
+    /// else the up-fast-downward Python package].
+    #[arg(long, value_name = "PATH")]
+    fast_downward: Option<PathBuf>,
     /// `default` (IPC blocks probBLOCKS-8-0, 9-0, 10-0; gripper prob02, prob03; logistics00
     /// probLOGISTICS-6-0, 7-0), or a comma-separated list of `FOLDER/PROBLEM` (under
     /// `benchmarks/ipc/downward-benchmarks`, with `FOLDER/domain.pddl`) or `DOMAIN:PROBLEM` paths.
@@ -61,9 +66,6 @@ pub struct CompareArgs {
     /// One JSON object per instance on standard output instead of the table.
     #[arg(long)]
     json: bool,
-    /// Keep Fast Downward's work directories (plans, logs) here instead of a temporary one.
-    #[arg(long, value_name = "DIR")]
-    work_dir: Option<PathBuf>,
 }
 
 /// One instance to compare.
@@ -95,7 +97,7 @@ struct Fd {
     status: String,
     length: Option<u64>,
     expanded: Option<u64>,
-    /// Whether `run-baselines`' validator accepted the plan.
+    /// Whether our validator accepted FD's plan.
     valid: Option<bool>,
     /// Median of FD's "Search time".
     search_time_s: Option<f64>,
@@ -231,6 +233,13 @@ pub fn run(a: CompareArgs) -> Exit {
             return Exit::InputError;
         }
     };
+    let fd_driver = match fast_downward(&a.fast_downward) {
+        Ok(fd) => fd,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+    };
     let insts = match instances(&a.instances, &shared) {
         Ok(v) => v,
         Err(e) => {
@@ -241,9 +250,6 @@ pub fn run(a: CompareArgs) -> Exit {
     if cfg!(debug_assertions) {
         eprintln!("warning: this is a debug build; build with --release for meaningful timings");
     }
-    let work = a.work_dir.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("plahx-compare-{}", std::process::id()))
-    });
     let mut rows = Vec::new();
     let mut failed = false;
     for inst in &insts {
@@ -256,39 +262,26 @@ pub fn run(a: CompareArgs) -> Exit {
         let mut fd = Fd::default();
         let mut fd_cpu = Vec::new();
         let prepared = prepare(inst);
-        for r in 0..a.repeat {
+        for _ in 0..a.repeat {
             match &prepared {
                 Ok((lifted, task)) => search_once(lifted, task, a.timeout, &mut ours),
                 Err(e) => ours.status = e.clone(),
             }
-            let dir = work
-                .join(inst.name.replace('/', "_"))
-                .join(format!("run{r}"));
-            match run_baseline(
-                &shared,
+            let run = run_fd(
+                &fd_driver,
                 "fd-astar-ff",
                 &inst.domain,
                 &inst.problem,
-                &dir,
                 a.timeout,
-            ) {
-                Ok(v) => {
-                    fd.status = v["status"].as_str().unwrap_or("?").to_string();
-                    fd.length = v["plan_length"].as_u64();
-                    fd.expanded = v["expanded"].as_u64();
-                    fd.valid = v["valid"].as_bool();
-                    fd.error = v["error"].as_str().map(String::from);
-                    if let Some(t) = v["search_time_s"].as_f64() {
-                        fd.search_time_s_runs.push(t);
-                    }
-                    if let Some(c) = v["cpu_s"].as_f64() {
-                        fd_cpu.push(c);
-                    }
-                }
-                Err(e) => {
-                    fd.status = "error".into();
-                    fd.error = Some(e);
-                }
+            );
+            fd.status = run.status;
+            fd.length = run.length;
+            fd.expanded = run.expanded;
+            fd.valid = run.valid;
+            fd.error = run.error;
+            if fd.status == "solved" {
+                fd.search_time_s_runs.extend(run.search_s);
+                fd_cpu.extend(run.cpu_s);
             }
             if ours.status != "solved" || fd.status != "solved" {
                 break;
@@ -325,9 +318,6 @@ pub fn run(a: CompareArgs) -> Exit {
             println!("{}", serde_json::to_string(&row).expect("rows serialise"));
         }
         rows.push(row);
-    }
-    if a.work_dir.is_none() {
-        let _ = std::fs::remove_dir_all(&work);
     }
     if !a.json {
         print_table(&rows, a.repeat);

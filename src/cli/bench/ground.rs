@@ -8,18 +8,17 @@
 //! affects both alike). With `--fd`, Fast Downward's driver runs its translator alone (`--translate`) on the
 //! same files and its "Translator operators" line is reported beside ours.
 
-use super::baselines::{median, shared_dir, thread_cpu_seconds};
+use super::baselines::{fast_downward, median, shared_dir, thread_cpu_seconds, FastDownward};
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::ground::{ground_with, GroundOptions, GroundTask, H2Mode};
 use plahx_core::pddl::load_task;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 #[derive(Args, Debug)]
 pub struct GroundBenchArgs {
-    /// The reference material (benchmarks/ and tools/); default as for `bench compare`.
+    /// The benchmark instances (a directory with `benchmarks/`); default as for `bench compare`.
     #[arg(long, value_name = "DIR")]
     shared: Option<PathBuf>,
     /// Instances as FOLDER/PROBLEM (under benchmarks/ipc/downward-benchmarks, or `hanoi/…`
@@ -33,10 +32,13 @@ pub struct GroundBenchArgs {
     /// Groundings per instance and setting; the median time is reported.
     #[arg(long, value_name = "N", default_value_t = 5)]
     repeat: usize,
-    /// Also run Fast Downward's translator (from the venv of tools/install-baselines, or
-    /// $PLANNERS_VENV) and report its operator count.
+    /// Also run Fast Downward's translator and report its operator count.
     #[arg(long)]
     fd: bool,
+    /// Fast Downward's driver for --fd [default: $FAST_DOWNWARD, else the up-fast-downward
+    /// Python package].
+    #[arg(long, value_name = "PATH")]
+    fast_downward: Option<PathBuf>,
     /// One JSON object per instance, then one per folder.
     #[arg(long)]
     json: bool,
@@ -146,50 +148,12 @@ fn default_items(shared: &Path, n: usize) -> Result<Vec<String>, String> {
     Ok(items)
 }
 
-/// Fast Downward's translator operator count for one instance.
-fn fd_operators(inst: &Instance, work: &Path) -> Result<usize, String> {
-    let venv = std::env::var_os("PLANNERS_VENV")
-        .map(PathBuf::from)
-        .or_else(|| {
-            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/plahx-baselines/venv"))
-        })
-        .ok_or("no $PLANNERS_VENV and no $HOME: cannot find Fast Downward's venv")?;
-    let driver = std::env::var_os("FD_DRIVER")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            venv.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py")
-        });
-    if !driver.is_file() {
-        return Err(format!(
-            "Fast Downward's driver {} is missing: run tools/install-baselines",
-            driver.display()
-        ));
-    }
-    std::fs::create_dir_all(work).map_err(|e| format!("{}: {e}", work.display()))?;
-    // The translator runs in `work` (it writes output.sas there): paths must not be relative.
-    let absolute = |p: &Path| std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()));
-    let out = Command::new(venv.join("bin/python"))
-        .arg(&driver)
-        .arg("--translate")
-        .arg(absolute(&inst.domain)?)
-        .arg(absolute(&inst.problem)?)
-        .current_dir(work)
-        .output()
-        .map_err(|e| format!("cannot run {}: {e}", driver.display()))?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    text.lines()
-        .find_map(|l| l.strip_prefix("Translator operators: "))
-        .and_then(|n| n.trim().parse().ok())
-        .ok_or_else(|| {
-            format!(
-                "the translator printed no operator count for {} (exit {:?})",
-                inst.problem.display(),
-                out.status.code()
-            )
-        })
-}
-
-fn measure(inst: &Instance, a: &GroundBenchArgs, work: &Path) -> Result<Row, String> {
+fn measure(
+    inst: &Instance,
+    fd: Option<&FastDownward>,
+    a: &GroundBenchArgs,
+    work: &Path,
+) -> Result<Row, String> {
     let lifted = load_task(&inst.domain, &inst.problem)
         .map_err(|d| format!("{}: {}", inst.problem.display(), d.message))?
         .0;
@@ -224,10 +188,14 @@ fn measure(inst: &Instance, a: &GroundBenchArgs, work: &Path) -> Result<Row, Str
         actions_on: on.stats.actions,
         facts_off: off.stats.facts,
         facts_on: on.stats.facts,
-        fd_operators: if a.fd {
-            Some(fd_operators(inst, work)?)
-        } else {
-            None
+        fd_operators: match fd {
+            Some(fd) => Some(plahx_worker::fast_downward::translator_operators(
+                fd,
+                &inst.domain,
+                &inst.problem,
+                work,
+            )?),
+            None => None,
         },
         mutex_groups: on.stats.mutex_groups,
         h2_ran: on.stats.h2,
@@ -330,11 +298,18 @@ pub fn run(a: GroundBenchArgs) -> Exit {
             return Exit::InputError;
         }
     };
+    let fd = match a.fd.then(|| fast_downward(&a.fast_downward)).transpose() {
+        Ok(fd) => fd,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+    };
     let work = std::env::temp_dir().join(format!("plahx-bench-ground-{}", std::process::id()));
     let mut rows = Vec::new();
     for (k, inst) in insts.iter().enumerate() {
         eprintln!("[{}/{}] {}/{}", k + 1, insts.len(), inst.folder, inst.name);
-        match measure(inst, &a, &work) {
+        match measure(inst, fd.as_ref(), &a, &work) {
             Ok(row) => {
                 if a.json {
                     println!("{}", serde_json::to_string(&row).expect("rows serialise"));

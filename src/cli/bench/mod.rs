@@ -29,17 +29,17 @@ enum BenchCommand {
     Generate(generate::GenerateArgs),
     /// Import SayCanPay episodes (goal, initial state, oracle steps) as PDDL problems and plans.
     ImportSaycanpay(import::ImportArgs),
-    /// Our A* + hFF against Fast Downward's astar(ff()) side by side (needs ../shared/tools).
+    /// Our A* + hFF against Fast Downward's astar(ff()) side by side (Fast Downward found as for `sweep`).
     Compare(compare::CompareArgs),
     /// PLAHX beside our A*, our GBFS and Fast Downward's lama-first and astar(ff()) on IPC
-    /// instances and the paper's four domains (needs ../shared/tools).
+    /// instances and the paper's four domains (Fast Downward found as for `sweep`).
     Planners(planners::PlannersArgs),
     /// Ground actions with and without mutex pruning, its CPU-time ratio, and Fast Downward's
     /// translator operator counts beside them (needs ../shared).
     Ground(ground::GroundBenchArgs),
     /// PLAHX's default on IPC instances larger than the paper's beside lama-first,
     /// astar(ff()) and our GBFS (coverage, population share, lengths, CPU ratio), or with
-    /// --pop the N_pop scaling experiment (needs ../shared/tools).
+    /// --pop the N_pop scaling experiment (Fast Downward found as for `sweep`).
     Scale(scale::ScaleArgs),
     /// Sensitivity of the population search to N_pop × l_max (the paper's Figures 3–4).
     Sweep(sweep::SweepArgs),

@@ -12,7 +12,7 @@
 //! population size, with islands of 20 members (N_pop / 20 islands, at least one), and prints
 //! success, seconds to the first plan, the best cost and the source per N_pop.
 
-use super::baselines::{median, shared_dir};
+use super::baselines::{fast_downward, median, shared_dir, FastDownward};
 use super::scale_runs::{bench_config, fd, run_ours, Instance, Run};
 use crate::cli::Exit;
 use clap::Args;
@@ -34,9 +34,12 @@ const LAMA: usize = 2;
 
 #[derive(Args, Debug)]
 pub struct ScaleArgs {
-    /// The reference material (benchmarks/ and tools/); default as for `bench compare`.
+    /// The benchmark instances (a directory with `benchmarks/`); default as for `bench compare`.
     #[arg(long, value_name = "DIR")]
     shared: Option<PathBuf>,
+    /// Fast Downward's driver [default: $FAST_DOWNWARD, else the up-fast-downward package].
+    #[arg(long, value_name = "PATH")]
+    fast_downward: Option<PathBuf>,
     /// IPC instances as FOLDER/PROBLEM (under benchmarks/ipc/downward-benchmarks, or
     /// `hanoi/…` under benchmarks/ipc/classical-domains/classical), comma-separated.
     #[arg(long, value_name = "SET", default_value = DEFAULT_SET)]
@@ -60,9 +63,6 @@ pub struct ScaleArgs {
     /// One JSON object per instance, then one per domain summary.
     #[arg(long)]
     json: bool,
-    /// Keep Fast Downward's work here.
-    #[arg(long, value_name = "DIR")]
-    work_dir: Option<PathBuf>,
 }
 
 #[derive(Serialize, Debug)]
@@ -119,7 +119,14 @@ pub fn run(a: ScaleArgs) -> Exit {
         }
     };
     if a.pop.is_empty() {
-        compare(&a, &shared, &insts, &config)
+        let fd = match fast_downward(&a.fast_downward) {
+            Ok(fd) => fd,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Exit::InputError;
+            }
+        };
+        compare(&a, &fd, &insts, &config)
     } else {
         pop_scaling(&a, &insts, &config)
     }
@@ -154,10 +161,12 @@ fn ipc_instances(list: &str, shared: &Path) -> Result<Vec<Instance>, String> {
     Ok(out)
 }
 
-fn compare(a: &ScaleArgs, shared: &Path, insts: &[Instance], config: &PlahxConfig) -> Exit {
-    let work = a.work_dir.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("plahx-scale-{}", std::process::id()))
-    });
+fn compare(
+    a: &ScaleArgs,
+    fd_driver: &FastDownward,
+    insts: &[Instance],
+    config: &PlahxConfig,
+) -> Exit {
     let mut rows = Vec::new();
     for (k, inst) in insts.iter().enumerate() {
         eprintln!("[{}/{}] {} {}", k + 1, insts.len(), inst.group, inst.name);
@@ -165,7 +174,7 @@ fn compare(a: &ScaleArgs, shared: &Path, insts: &[Instance], config: &PlahxConfi
             .iter()
             .map(|&p| {
                 if p.starts_with("fd-") {
-                    fd(p, inst, shared, &work, a.timeout)
+                    fd(p, inst, fd_driver, a.timeout)
                 } else {
                     run_ours(p, inst, a.timeout, config)
                 }
@@ -180,9 +189,6 @@ fn compare(a: &ScaleArgs, shared: &Path, insts: &[Instance], config: &PlahxConfi
             println!("{}", serde_json::to_string(&row).expect("rows serialise"));
         }
         rows.push(row);
-    }
-    if a.work_dir.is_none() {
-        let _ = std::fs::remove_dir_all(&work);
     }
     let groups = super::groups_in_order(rows.iter().map(|r| r.group.as_str()));
     let mut summaries: Vec<Summary> = groups

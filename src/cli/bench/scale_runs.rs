@@ -1,12 +1,12 @@
 //! The runs behind `plahx bench scale`: one instance, one planner, in this process (ours,
 //! timed by this thread's CPU clock from parsing to the validated plan) or Fast Downward
-//! through `../shared/tools/run-baselines`.
+//! (its plan checked by our validator).
 //!
 //! Kept apart from the sweep engine (`plahx sweep`) because the scale bench needs per-run
 //! details the sweep's results do not carry yet (time to the first plan, LM-cut's bound);
 //! moving it onto the engine is the follow-up.
 
-use super::baselines::{run_baseline, thread_cpu_seconds};
+use super::baselines::{run_fd, thread_cpu_seconds, FastDownward};
 use plahx_core::ground::ground;
 use plahx_core::heuristic::HeuristicKind;
 use plahx_core::pddl::load_task;
@@ -144,27 +144,20 @@ pub(super) fn run_ours(planner: &str, inst: &Instance, timeout: f64, config: &Pl
     run
 }
 
-pub(super) fn fd(planner: &str, inst: &Instance, shared: &Path, work: &Path, timeout: f64) -> Run {
-    let mut run = Run {
+pub(super) fn fd(planner: &str, inst: &Instance, fd: &FastDownward, timeout: f64) -> Run {
+    let r = run_fd(fd, planner, &inst.domain, &inst.problem, timeout);
+    let solved = r.status == "solved";
+    Run {
         planner: planner.into(),
+        status: match r.error {
+            Some(e) if !solved => format!("{}: {e}", r.status),
+            _ => r.status,
+        },
+        expanded: r.expanded,
+        valid: r.valid,
+        length: r.length,
+        cpu_s: r.cpu_s.filter(|_| solved),
+        search_s: r.search_s.filter(|_| solved),
         ..Run::default()
-    };
-    let dir = work
-        .join("fd")
-        .join(inst.group.replace('/', "_"))
-        .join(inst.name.replace('/', "_"));
-    match run_baseline(shared, planner, &inst.domain, &inst.problem, &dir, timeout) {
-        Ok(v) => {
-            run.status = v["status"].as_str().unwrap_or("?").to_string();
-            run.expanded = v["expanded"].as_u64();
-            run.valid = v["valid"].as_bool();
-            if run.status == "solved" {
-                run.length = v["plan_length"].as_u64();
-                run.cpu_s = v["cpu_s"].as_f64();
-                run.search_s = v["search_time_s"].as_f64();
-            }
-        }
-        Err(e) => run.status = format!("error: {e}"),
     }
-    run
 }

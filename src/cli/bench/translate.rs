@@ -16,7 +16,7 @@
 //! `results.jsonl`, `table1_success.md`, `table2_tokens.md`, `fig2_outcomes.{md,svg,png}`,
 //! `tokens_vs_k.{md,svg,png}`, `speed.md`, and `README.md` with the command line.
 
-use super::baselines::{locate_fast_downward, run_fast_downward, FastDownward, FdConfig};
+use super::baselines::{fast_downward, FastDownward};
 use crate::cli::llm::LlmFlags;
 use crate::cli::report::plots::{self, Bar, Figure, Panel};
 use crate::cli::report::stats::{Interval, Series};
@@ -34,6 +34,7 @@ use plahx_translate::solve::{LocalPlanner, PlanStage};
 use plahx_translate::{
     Attempt, BackendKind, Failure, OutcomeClass, TargetDomain, TranslateRequest, Translator,
 };
+use plahx_worker::fast_downward::{run as run_fast_downward, Ending};
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::{HashMap, HashSet};
@@ -82,12 +83,10 @@ pub struct TranslateBenchArgs {
     /// Fast Downward time limit per task in seconds.
     #[arg(long, default_value_t = 60.0, value_name = "S")]
     fd_timeout: f64,
-    /// Fast Downward's driver (fast-downward.py or an executable).
+    /// Fast Downward's driver (fast-downward.py or an executable) [default: $FAST_DOWNWARD,
+    /// else the up-fast-downward Python package].
     #[arg(long, value_name = "PATH")]
     fast_downward: Option<PathBuf>,
-    /// The reference directory with tools/run-baselines (development fallback).
-    #[arg(long, value_name = "DIR")]
-    shared: Option<PathBuf>,
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -363,28 +362,27 @@ fn progress(method: &str, domain: &str, done: usize, total: usize, class: Outcom
     }
 }
 
-/// Plans `problem` (text) under `domain` (text) with FD in a fresh temporary directory.
+/// Plans `problem` (text) under `domain` (text) with FD configuration `planner`
+/// (`fd-lama-first`, `fd-lazy-greedy-ff-pref`): its plan, unchecked (the caller classifies it
+/// against the ground truth), or `None`. Ctrl-C stops it.
 fn fd_plan(
     fd: &FastDownward,
-    config: FdConfig,
+    planner: &str,
     domain: &str,
     problem: &str,
     timeout: f64,
 ) -> Result<Option<Vec<String>>, String> {
-    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
-    let d = dir.path().join("domain.pddl");
-    let p = dir.path().join("problem.pddl");
-    std::fs::write(&d, domain).map_err(|e| e.to_string())?;
-    std::fs::write(&p, problem).map_err(|e| e.to_string())?;
-    let work = dir.path().join("work");
-    std::fs::create_dir_all(&work).map_err(|e| e.to_string())?;
-    let run = run_fast_downward(fd, config, &d, &p, &work, timeout)?;
+    let cancel = crate::cli::interrupt_flag();
+    let run = run_fast_downward(fd, planner, domain, problem, Some(timeout), &cancel)?;
     tracing::debug!(
-        "Fast Downward {config:?}: {} in {:.2}s",
-        run.status,
-        run.seconds
+        "Fast Downward {planner}: {:?} in {:.2}s",
+        run.ending,
+        run.wall_seconds
     );
-    Ok(run.plan)
+    Ok(match run.ending {
+        Ending::Plan(plan) => Some(plan),
+        _ => None,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -410,8 +408,8 @@ fn run_llm_p(
         .map_err(|e| e.to_string())?;
         let secs = started.elapsed().as_secs_f64();
         for (method, config) in [
-            ("llm-p-fd", FdConfig::LamaFirst),
-            ("llm-p-ff", FdConfig::LazyGreedyFfPreferred),
+            ("llm-p-fd", "fd-lama-first"),
+            ("llm-p-ff", "fd-lazy-greedy-ff-pref"),
         ] {
             if !methods.iter().any(|m| m == method) {
                 continue;
@@ -476,7 +474,7 @@ fn run_isr(
         let mut verifier = |domain_text: &str, task: &LiftedTask| -> Result<(), String> {
             let problem =
                 Abstraction::from_task(task).to_problem(&task.domain.name, &task.problem_name);
-            match fd_plan(fd, FdConfig::LamaFirst, domain_text, &problem, timeout) {
+            match fd_plan(fd, "fd-lama-first", domain_text, &problem, timeout) {
                 Ok(Some(p)) => {
                     plan = Some(p);
                     Ok(())
@@ -935,8 +933,8 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
     translator.set_cancel(crate::cli::interrupt_flag());
     let needs_fd = a.methods.iter().any(|m| m != "plahx");
     let fd = if needs_fd {
-        let fd = locate_fast_downward(&a.fast_downward, &a.shared)?;
-        eprintln!("Fast Downward: {fd}");
+        let fd = fast_downward(&a.fast_downward)?;
+        eprintln!("Fast Downward: {} ({})", fd.driver.display(), fd.found_by);
         Some(fd)
     } else {
         None
