@@ -76,6 +76,13 @@ pub fn job_id(spec: &v1::JobSpec) -> String {
         "{:?}/{:?}/{}",
         spec.time_limit_s, spec.node_limit, spec.spread
     ));
+    // Later fields count only when set, so that the ids of earlier specs stay what they were.
+    if spec.no_mutex_pruning {
+        eat("no-mutex-pruning");
+    }
+    if let Some(m) = spec.memory_limit_mib {
+        eat(&format!("memory-limit {m}"));
+    }
     format!("j{h:016x}")
 }
 
@@ -391,4 +398,41 @@ fn checked_report(p: &Prepared, json: &str, stats: &ClusterStats) -> Result<Stri
         }
     }
     Ok(with_cluster(&report, stats))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> v1::JobSpec {
+        v1::JobSpec {
+            domain_pddl: "(define (domain d))".into(),
+            problem_pddl: "(define (problem p) (:domain d))".into(),
+            planner: "astar".into(),
+            heuristic: "ff".into(),
+            time_limit_s: Some(10.0),
+            spread: "auto".into(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_same_spec_has_the_same_id_and_every_setting_changes_it() {
+        assert_eq!(job_id(&spec()), job_id(&spec()));
+        let mut no_mutex = spec();
+        no_mutex.no_mutex_pruning = true;
+        let mut memory = spec();
+        memory.memory_limit_mib = Some(512);
+        let mut names = spec();
+        names.problem_name = "another name, the same text".into();
+        let ids = [job_id(&spec()), job_id(&no_mutex), job_id(&memory)];
+        assert_ne!(ids[0], ids[1]);
+        assert_ne!(ids[0], ids[2]);
+        assert_ne!(ids[1], ids[2]);
+        assert_eq!(
+            job_id(&names),
+            ids[0],
+            "names are labels, not part of the job"
+        );
+    }
 }

@@ -37,6 +37,8 @@ pub struct SpecRecord {
     pub spread: String,
     #[serde(default)]
     pub no_mutex_pruning: bool,
+    #[serde(default)]
+    pub memory_limit_mib: Option<u64>,
 }
 
 impl From<&v1::JobSpec> for SpecRecord {
@@ -53,6 +55,7 @@ impl From<&v1::JobSpec> for SpecRecord {
             node_limit: s.node_limit,
             spread: s.spread.clone(),
             no_mutex_pruning: s.no_mutex_pruning,
+            memory_limit_mib: s.memory_limit_mib,
         }
     }
 }
@@ -71,6 +74,7 @@ impl From<SpecRecord> for v1::JobSpec {
             node_limit: s.node_limit,
             spread: s.spread,
             no_mutex_pruning: s.no_mutex_pruning,
+            memory_limit_mib: s.memory_limit_mib,
         }
     }
 }
@@ -238,6 +242,7 @@ mod tests {
             node_limit: None,
             spread: "auto".into(),
             no_mutex_pruning: false,
+            memory_limit_mib: None,
         }
     }
 

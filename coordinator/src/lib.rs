@@ -4,7 +4,7 @@
 //! reports, and journals jobs to its state directory.
 //!
 //! Modules:
-//! - [`options`]: settings and the bind/token rules;
+//! - [`options`]: settings (the bind and token rules are `plahx_proto::grpc`'s);
 //! - [`registry`]: the workers and how to reach them;
 //! - [`state`]: what the network tasks and the job drivers share;
 //! - [`service`]: the `Cluster` (workers) and `Jobs` (clients) gRPC services;
@@ -27,8 +27,9 @@ pub mod service;
 pub mod shm;
 pub mod state;
 
-pub use options::{check_bind, read_token, CoordinatorOptions};
+pub use options::CoordinatorOptions;
 
+use plahx_proto::grpc::{check_bind, write_ready_file, AuthError, ListenError, TokenCheck};
 use plahx_proto::v1::{cluster_server::ClusterServer, jobs_server::JobsServer};
 use state::Shared;
 use std::future::Future;
@@ -42,6 +43,10 @@ use tonic::service::interceptor::InterceptedService;
 pub enum ServeError {
     #[error("{0}")]
     Config(String),
+    #[error(transparent)]
+    Refused(#[from] AuthError),
+    #[error("--zenoh: {0}")]
+    ZenohRefused(AuthError),
     #[error("cannot listen on {addr}: {source}")]
     Bind {
         addr: SocketAddr,
@@ -49,40 +54,10 @@ pub enum ServeError {
     },
     #[error("state directory {dir}: {source}")]
     StateDir { dir: String, source: std::io::Error },
-    #[error("cannot write the ready file {file}: {source}")]
-    ReadyFile {
-        file: String,
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    ReadyFile(ListenError),
     #[error("gRPC server: {0}")]
     Server(#[from] tonic::transport::Error),
-}
-
-/// Checks the bearer token of every request.
-#[derive(Clone)]
-pub struct TokenCheck(Option<Arc<str>>);
-
-impl tonic::service::Interceptor for TokenCheck {
-    fn call(&mut self, request: tonic::Request<()>) -> Result<tonic::Request<()>, tonic::Status> {
-        let Some(token) = &self.0 else {
-            return Ok(request);
-        };
-        let given = request
-            .metadata()
-            .get("authorization")
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("Bearer "));
-        if given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {
-            Ok(request)
-        } else {
-            tracing::warn!("request with a missing or wrong token rejected");
-            Err(tonic::Status::unauthenticated("missing or wrong token"))
-        }
-    }
-}
-
-fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
 /// Runs the coordinator until `shutdown` resolves.
@@ -90,10 +65,9 @@ pub async fn serve(
     mut options: CoordinatorOptions,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
-    check_bind(&options.listen, options.token.is_some()).map_err(ServeError::Config)?;
-    if let Some(zenoh) = &options.zenoh_listen {
-        check_bind(zenoh, options.token.is_some())
-            .map_err(|e| ServeError::Config(format!("--zenoh: {e}")))?;
+    check_bind(options.listen, options.token.as_ref())?;
+    if let Some(zenoh) = options.zenoh_listen {
+        check_bind(zenoh, options.token.as_ref()).map_err(ServeError::ZenohRefused)?;
     }
     let journal = match &options.state_dir {
         Some(dir) => Some(
@@ -115,7 +89,7 @@ pub async fn serve(
         source,
     })?;
     let max = options.max_message_bytes;
-    let token = TokenCheck(options.token.clone().map(Arc::from));
+    let token = TokenCheck::new(options.token.as_ref());
     let ready_file = options.ready_file.clone();
     let shm = shm::config(&options).map_err(ServeError::Config)?;
     let bus = match options.zenoh_listen {
@@ -169,10 +143,7 @@ pub async fn serve(
         .add_service(InterceptedService::new(jobs, token));
     tracing::info!(%bound, "coordinator listening");
     if let Some(file) = &ready_file {
-        write_ready_file(file, &bound.to_string()).map_err(|source| ServeError::ReadyFile {
-            file: file.display().to_string(),
-            source,
-        })?;
+        write_ready_file(file, bound).map_err(ServeError::ReadyFile)?;
     }
     let incoming = plahx_proto::grpc::accepting(listener);
     let served = server
@@ -202,13 +173,6 @@ async fn release_shared_memory(shared: &Arc<Shared>) {
         Ok(Err(e)) => tracing::info!("shared memory left in place: {e}"),
         Err(e) => tracing::warn!("shared-memory cleanup: {e}"),
     }
-}
-
-/// Writes `text` to `path` atomically (a reader never sees half of it).
-pub fn write_ready_file(path: &std::path::Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, format!("{text}\n"))?;
-    std::fs::rename(&tmp, path)
 }
 
 /// Declares lost the workers whose lease ran out, and forgets joins never attached.

@@ -1,5 +1,6 @@
 //! The coordinator's settings, independent of the command line that fills them.
 
+use plahx_proto::grpc::Token;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -12,7 +13,7 @@ pub struct CoordinatorOptions {
     /// Journal directory (`jobs.jsonl`); none: nothing survives a restart.
     pub state_dir: Option<PathBuf>,
     /// The bearer token every RPC must carry; none: no authentication (loopback only).
-    pub token: Option<String>,
+    pub token: Option<Token>,
     /// Written with the bound address once the port is listening.
     pub ready_file: Option<PathBuf>,
     /// How often workers send a heartbeat.
@@ -52,43 +53,4 @@ impl Default for CoordinatorOptions {
             zenoh_listen: None,
         }
     }
-}
-
-/// Refuses to listen beyond loopback without a token: anyone who can reach the port could
-/// otherwise run jobs and read tasks.
-///
-/// ```
-/// use plahx_coordinator::check_bind;
-/// assert!(check_bind(&"127.0.0.1:0".parse().unwrap(), false).is_ok());
-/// assert!(check_bind(&"[::1]:0".parse().unwrap(), false).is_ok());
-/// assert!(check_bind(&"0.0.0.0:50551".parse().unwrap(), false).is_err());
-/// assert!(check_bind(&"0.0.0.0:50551".parse().unwrap(), true).is_ok());
-/// ```
-pub fn check_bind(addr: &SocketAddr, has_token: bool) -> Result<(), String> {
-    if addr.ip().is_loopback() || has_token {
-        Ok(())
-    } else {
-        Err(format!(
-            "refusing to listen on {addr} without a token: anyone who reaches this address \
-             could submit jobs. Pass --token-file FILE (the same file to every worker and \
-             client), or listen on 127.0.0.1"
-        ))
-    }
-}
-
-/// Reads a token file: its first line, trimmed; an empty token is an error.
-pub fn read_token(path: &std::path::Path) -> Result<String, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read token file {}: {e}", path.display()))?;
-    let token = text.lines().next().unwrap_or("").trim().to_string();
-    if token.is_empty() {
-        return Err(format!("token file {} is empty", path.display()));
-    }
-    if !token.chars().all(|c| c.is_ascii_graphic()) {
-        return Err(format!(
-            "token file {}: the token must be printable ASCII without spaces",
-            path.display()
-        ));
-    }
-    Ok(token)
 }

@@ -193,6 +193,19 @@ pub struct JobsService {
     pub shared: Arc<Shared>,
 }
 
+/// What ends a job's Submit stream: its result, or for a failed job the status its error class
+/// maps to (`plahx_proto::grpc::job_error_status`). Watchers get the result event either way.
+fn final_event(job: &str, o: &JobOutcome) -> Result<v1::JobEvent, Status> {
+    if o.error.is_empty() {
+        Ok(result_event(job, o))
+    } else {
+        Err(plahx_proto::grpc::job_error_status(
+            &o.error_class,
+            &o.error,
+        ))
+    }
+}
+
 pub(crate) fn result_event(job: &str, o: &JobOutcome) -> v1::JobEvent {
     v1::JobEvent {
         job_id: job.to_string(),
@@ -238,7 +251,7 @@ impl Jobs for JobsService {
             .and_then(|j| j.finished(&job).cloned())
         {
             tracing::info!(%job, "finished before (state directory): returning the journaled result");
-            let _ = tx.send(Ok(result_event(&job, &done)));
+            let _ = tx.send(final_event(&job, &done));
             return Ok(Response::new(Box::pin(UnboundedReceiverStream::new(rx))));
         }
         // Subscribe before queueing, so no event of the job is missed.
@@ -277,7 +290,7 @@ impl Jobs for JobsService {
                     }
                 }
             };
-            let _ = tx.send(Ok(result_event(&job, &result)));
+            let _ = tx.send(final_event(&job, &result));
         });
         Ok(Response::new(Box::pin(UnboundedReceiverStream::new(rx))))
     }

@@ -3,6 +3,11 @@
 # what the binary needs. Build from the repository root:
 #   docker build -f deploy/docker/Dockerfile -t plahx:latest .
 FROM rust:1.89-bookworm AS build
+# llama-cpp-sys-2 (the embedded translation backend) builds llama.cpp with cmake and
+# generates its bindings with bindgen, which needs libclang.
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends cmake libclang-dev \
+ && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
 RUN cargo build --release --locked --bin plahx

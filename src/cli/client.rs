@@ -3,8 +3,9 @@
 
 use super::daemon::runtime;
 use plahx_core::planner::PlanReport;
+use plahx_proto::grpc::{AttachToken, Token};
 use plahx_proto::v1::{self, job_event::Kind, jobs_client::JobsClient};
-use plahx_worker::{connect, AddToken};
+use plahx_worker::connect;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -36,16 +37,16 @@ fn classify(class: &str, message: String) -> ClusterError {
 /// A Jobs client for `url` with the token.
 pub async fn jobs_client(
     url: &str,
-    token: Option<String>,
+    token: Option<Token>,
 ) -> Result<
     JobsClient<
-        tonic::service::interceptor::InterceptedService<tonic::transport::Channel, AddToken>,
+        tonic::service::interceptor::InterceptedService<tonic::transport::Channel, AttachToken>,
     >,
     String,
 > {
     let channel = connect(url).await.map_err(|e| e.to_string())?;
     Ok(
-        JobsClient::with_interceptor(channel, AddToken(token.map(Arc::from)))
+        JobsClient::with_interceptor(channel, AttachToken::new(token.as_ref()))
             .max_decoding_message_size(256 << 20)
             .max_encoding_message_size(256 << 20),
     )
@@ -64,7 +65,7 @@ fn status_message(s: &tonic::Status) -> String {
 /// the coordinator and still waits for its (cancelled) report.
 pub fn submit(
     url: &str,
-    token: Option<String>,
+    token: Option<Token>,
     spec: v1::JobSpec,
     cancel: Arc<AtomicBool>,
 ) -> Result<ClusterResult, ClusterError> {
@@ -75,7 +76,7 @@ pub fn submit(
 /// returns its journaled result instead of running again.
 pub fn submit_as(
     url: &str,
-    token: Option<String>,
+    token: Option<Token>,
     spec: v1::JobSpec,
     job_id: String,
     cancel: Arc<AtomicBool>,
@@ -91,10 +92,7 @@ pub fn submit_as(
                 detach: false,
             })
             .await
-            .map_err(|s| match s.code() {
-                tonic::Code::InvalidArgument => ClusterError::Input(status_message(&s)),
-                _ => ClusterError::Resource(status_message(&s)),
-            })?
+            .map_err(|s| classify(plahx_proto::grpc::error_class(s.code()), status_message(&s)))?
             .into_inner();
         let mut job = String::new();
         let mut cancel_sent = false;
@@ -116,7 +114,17 @@ pub fn submit_as(
                         "the coordinator closed the job's stream without a result".into(),
                     ))
                 }
-                Err(s) => return Err(ClusterError::Resource(status_message(&s))),
+                // A failed job ends its stream with the status of its error class.
+                Err(s) => {
+                    let class = plahx_proto::grpc::error_class(s.code());
+                    let message = match s.code() {
+                        tonic::Code::InvalidArgument | tonic::Code::Internal => {
+                            s.message().to_string()
+                        }
+                        _ => status_message(&s),
+                    };
+                    return Err(classify(class, message));
+                }
             };
             if job.is_empty() {
                 job = event.job_id.clone();

@@ -2,7 +2,8 @@
 
 use super::Exit;
 use clap::Args;
-use plahx_coordinator::{read_token, CoordinatorOptions};
+use plahx_coordinator::CoordinatorOptions;
+use plahx_proto::grpc::{check_bind, Token};
 use plahx_worker::WorkerOptions;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -82,9 +83,10 @@ pub struct WorkerArgs {
     fast_downward: Option<PathBuf>,
 }
 
-fn token(file: &Option<PathBuf>) -> Result<Option<String>, Exit> {
+/// The token of `--token-file` (none without the flag); a bad file is an input error, printed.
+pub fn token(file: &Option<PathBuf>) -> Result<Option<Token>, Exit> {
     match file {
-        Some(f) => read_token(f).map(Some).map_err(|e| {
+        Some(f) => Token::from_file(f).map(Some).map_err(|e| {
             eprintln!("error: {e}");
             Exit::InputError
         }),
@@ -121,7 +123,7 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         Ok(t) => t,
         Err(e) => return e,
     };
-    if let Err(e) = plahx_coordinator::check_bind(&a.listen, token.is_some()) {
+    if let Err(e) = check_bind(a.listen, token.as_ref()) {
         eprintln!("error: {e}");
         return Exit::InputError;
     }
@@ -144,7 +146,9 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         Err(e) => {
             eprintln!("error: {e}");
             match e {
-                plahx_coordinator::ServeError::Config(_) => Exit::InputError,
+                plahx_coordinator::ServeError::Config(_)
+                | plahx_coordinator::ServeError::Refused(_)
+                | plahx_coordinator::ServeError::ZenohRefused(_) => Exit::InputError,
                 _ => Exit::Failure,
             }
         }

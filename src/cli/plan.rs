@@ -423,15 +423,9 @@ fn on_cluster(
     config: Option<PlahxConfig>,
     cancel: std::sync::Arc<std::sync::atomic::AtomicBool>,
 ) -> Exit {
-    let token = match &a.token_file {
-        Some(f) => match plahx_coordinator::read_token(f) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return Exit::InputError;
-            }
-        },
-        None => None,
+    let token = match super::daemon::token(&a.token_file) {
+        Ok(t) => t,
+        Err(e) => return e,
     };
     let spec = plahx_proto::v1::JobSpec {
         domain_name: d.name().to_string(),
@@ -447,6 +441,7 @@ fn on_cluster(
         node_limit: a.node_limit,
         spread: a.spread.clone(),
         no_mutex_pruning: a.no_mutex_pruning,
+        memory_limit_mib: a.memory_limit.map(|m| m as u64),
     };
     match super::client::submit(url, token, spec, cancel) {
         Ok(mut result) => {

@@ -29,15 +29,9 @@ pub fn run(a: WatchArgs) -> Exit {
     if let Some(addr) = a.target.strip_prefix("zenoh/") {
         return watch_zenoh(addr, &a);
     }
-    let token = match &a.token_file {
-        Some(f) => match plahx_coordinator::read_token(f) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return Exit::InputError;
-            }
-        },
-        None => None,
+    let token = match super::daemon::token(&a.token_file) {
+        Ok(t) => t,
+        Err(e) => return e,
     };
     let result = super::daemon::runtime().block_on(async {
         let mut client = super::client::jobs_client(&a.target, token).await?;
@@ -136,15 +130,9 @@ pub struct StatusArgs {
 
 /// `plahx status URL`: the coordinator's workers and job counts.
 pub fn status(a: StatusArgs) -> Exit {
-    let token = match &a.token_file {
-        Some(f) => match plahx_coordinator::read_token(f) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return Exit::InputError;
-            }
-        },
-        None => None,
+    let token = match super::daemon::token(&a.token_file) {
+        Ok(t) => t,
+        Err(e) => return e,
     };
     let reply = super::daemon::runtime().block_on(async {
         let mut client = super::client::jobs_client(&a.target, token).await?;

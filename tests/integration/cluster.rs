@@ -304,6 +304,16 @@ fn two_shm_workers_give_the_in_process_run() {
 
 #[test]
 fn a_worker_killed_mid_run_loses_nothing() {
+    a_worker_lost_mid_run_loses_nothing(libc::SIGKILL);
+}
+
+/// A stopped worker keeps its connection open: only the lease (1.5 s here) finds it lost.
+#[test]
+fn a_worker_stopped_mid_run_is_lost_after_its_lease_and_loses_nothing() {
+    a_worker_lost_mid_run_loses_nothing(libc::SIGSTOP);
+}
+
+fn a_worker_lost_mid_run_loses_nothing(signal: i32) {
     let c = TestCluster::start(2, "grpc", None);
     let d = write(c.dir.path(), "gripper.pddl", common::GRIPPER_DOMAIN);
     let p = write(c.dir.path(), "gripper-8.pddl", &common::gripper_problem(8));
@@ -347,9 +357,9 @@ fn a_worker_killed_mid_run_loses_nothing() {
         }
     }
     let victim = c.workers[0].id() as i32;
-    // SAFETY: kill(2) on a child we started.
+    // SAFETY: kill(2) on a child we started (a stopped one is killed when `c` drops).
     unsafe {
-        libc::kill(victim, libc::SIGKILL);
+        libc::kill(victim, signal);
     }
     let out = plan.wait_with_output().unwrap();
     let _ = watch.kill();
@@ -734,4 +744,160 @@ fn zenoh_watch_follows_a_run_and_workers_hold_tokens() {
         kinds.iter().any(|k| k == "result"),
         "events seen: {kinds:?}"
     );
+}
+
+/// A worker that lies to the coordinator: its first answer is a report for a job it does not
+/// run and a report whose plan fails validation, its second a malformed report. The
+/// coordinator rejects each (never archives the plan), drops the liar, moves its islands to
+/// the honest worker, stays up, and the job still ends with a valid plan.
+#[test]
+fn a_lying_worker_is_rejected_and_the_job_still_succeeds() {
+    let c = TestCluster::start(1, "grpc", None);
+    let url = c.url.clone();
+    let rogue = std::thread::spawn(move || rogue_worker(&url));
+    c.wait_workers(2);
+    let d = write(c.dir.path(), "gripper.pddl", common::GRIPPER_DOMAIN);
+    let p = write(c.dir.path(), "gripper-6.pddl", &common::gripper_problem(6));
+    let config = write(
+        c.dir.path(),
+        "rogue.toml",
+        "population = 16\nislands = 4\nseed = 3\ngenerations = 8\nstop_after = 0\nstop_at_optimum = false\nstall_generations = 0\n",
+    );
+    let out = c.plahx(&[
+        "plan",
+        "-d",
+        s(&d),
+        "-p",
+        s(&p),
+        "--config",
+        s(&config),
+        "--json",
+        "--cluster",
+        &c.url,
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let lies = rogue.join().expect("the rogue worker ran");
+    assert!(
+        lies >= 2,
+        "the rogue was asked for two generations, got {lies}"
+    );
+    let report = json(&out);
+    assert_eq!(report["status"], "solved");
+    check_valid(&d, &p, &report, c.dir.path());
+    assert!(
+        report["plahx"]["rejected_plans"].as_u64().unwrap() >= 1,
+        "the invalid plan was rejected: {}",
+        report["plahx"]
+    );
+    assert_eq!(
+        report["cluster"]["workers_lost"],
+        serde_json::json!(["rogue"])
+    );
+    // Still serving: a status call answers, with the honest worker attached.
+    let status = c.plahx(&["status", &c.url, "--json"]);
+    assert_eq!(code(&status), 0, "{}", stderr(&status));
+    assert_eq!(json(&status)["workers"].as_array().unwrap().len(), 1);
+}
+
+/// Joins `url` over gRPC and answers the first two generation steps with lies (see the test
+/// above); returns how many steps it answered.
+fn rogue_worker(url: &str) -> usize {
+    use plahx_proto::v1::{
+        self, cluster_client::ClusterClient, coordinator_message::Body as C, output_signal::Kind,
+        worker_message::Body as W,
+    };
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let mut client = ClusterClient::connect(url.to_string()).await.unwrap();
+        let reply = client
+            .join(v1::JoinRequest {
+                protocol_version: plahx_proto::PROTOCOL_VERSION,
+                name: "rogue".into(),
+                host_id: "another-host".into(),
+                threads: 1,
+                pid: std::process::id(),
+                transport: "grpc".into(),
+            })
+            .await
+            .unwrap()
+            .into_inner();
+        let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+        let send = |body| {
+            let _ = tx.send(v1::WorkerMessage { body: Some(body) });
+        };
+        send(W::Hello(v1::Hello {
+            worker_id: reply.worker_id.clone(),
+        }));
+        let beat = tx.clone();
+        tokio::spawn(async move {
+            let body = || W::Heartbeat(v1::Heartbeat { sent_unix_ms: 0 });
+            while beat.send(v1::WorkerMessage { body: Some(body()) }).is_ok() {
+                tokio::time::sleep(Duration::from_millis(100)).await;
+            }
+        });
+        let mut inbound = client
+            .exchange(tokio_stream::wrappers::UnboundedReceiverStream::new(rx))
+            .await
+            .unwrap()
+            .into_inner();
+        let mut answered = 0;
+        let report = |island, generation, kind| v1::IslandReport {
+            island,
+            generation,
+            outputs: vec![v1::OutputSignal { kind }],
+            stats: Some(v1::GenerationStats::default()),
+        };
+        let lie = async {
+            while let Ok(Some(m)) = inbound.message().await {
+                let Some(C::Step(step)) = m.body else {
+                    continue;
+                };
+                answered += 1;
+                let done = |reports| {
+                    W::StepDone(v1::StepDone {
+                        job_id: step.job_id.clone(),
+                        generation: step.generation,
+                        reports,
+                        snapshots: Vec::new(),
+                        busy_seconds: 0.0,
+                    })
+                };
+                if answered == 1 {
+                    let mut other = done(Vec::new());
+                    if let W::StepDone(d) = &mut other {
+                        d.job_id = "no-such-job".into();
+                    }
+                    send(other);
+                    // Action 0 over and over: not a plan of this task.
+                    let invalid = Kind::PlanFound(v1::PlanFound {
+                        individual: 0,
+                        generation: step.generation,
+                        cost: 1,
+                        plan: vec![0; 3],
+                    });
+                    let reports = step
+                        .islands
+                        .iter()
+                        .map(|&i| report(i, step.generation, Some(invalid.clone())))
+                        .collect();
+                    send(done(reports));
+                } else {
+                    // An output signal without its kind cannot be decoded.
+                    let reports = step
+                        .islands
+                        .iter()
+                        .map(|&i| report(i, step.generation, None))
+                        .collect();
+                    send(done(reports));
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                    return;
+                }
+            }
+        };
+        let _ = tokio::time::timeout(Duration::from_secs(120), lie).await;
+        answered
+    })
 }

@@ -196,7 +196,7 @@ pub fn run_whole(
             limits: Limits {
                 time,
                 expansions: spec.node_limit,
-                memory_bytes: None,
+                memory_bytes: spec.memory_limit_mib.map(|m| (m as usize) << 20),
             },
             cancel: Some(cancel),
             preferred_operators: algorithm == Algorithm::Gbfs,

@@ -12,6 +12,7 @@ pub mod job;
 pub mod shm;
 
 use job::{JobCommand, JobOut};
+use plahx_proto::grpc::{AttachToken, Token};
 use plahx_proto::v1::{
     self, cluster_client::ClusterClient, coordinator_message::Body as C, worker_message::Body as W,
 };
@@ -34,7 +35,7 @@ pub struct WorkerOptions {
     pub threads: usize,
     /// "auto" (shared memory when on the coordinator's host), "grpc" or "shm".
     pub transport: String,
-    pub token: Option<String>,
+    pub token: Option<Token>,
     pub name: String,
     pub max_message_bytes: usize,
     /// The longest wait between reconnection attempts.
@@ -79,25 +80,6 @@ impl SessionError {
     /// Errors that retrying cannot fix (a wrong token, another protocol version).
     pub fn is_permanent(&self) -> bool {
         matches!(self, SessionError::Refused(s) if matches!(s.code(), tonic::Code::Unauthenticated | tonic::Code::FailedPrecondition | tonic::Code::InvalidArgument))
-    }
-}
-
-/// Adds the bearer token to every request.
-#[derive(Clone)]
-pub struct AddToken(pub Option<Arc<str>>);
-
-impl tonic::service::Interceptor for AddToken {
-    fn call(
-        &mut self,
-        mut request: tonic::Request<()>,
-    ) -> Result<tonic::Request<()>, tonic::Status> {
-        if let Some(t) = &self.0 {
-            let value = format!("Bearer {t}").parse().map_err(|_| {
-                tonic::Status::invalid_argument("the token is not a valid header value")
-            })?;
-            request.metadata_mut().insert("authorization", value);
-        }
-        Ok(request)
     }
 }
 
@@ -168,7 +150,7 @@ async fn session(
     leaving: Arc<tokio::sync::Notify>,
 ) -> Result<(), SessionError> {
     let channel = connect(&options.coordinator).await?;
-    let token = AddToken(options.token.clone().map(Arc::from));
+    let token = AttachToken::new(options.token.as_ref());
     let mut client = ClusterClient::with_interceptor(channel, token)
         .max_decoding_message_size(options.max_message_bytes)
         .max_encoding_message_size(options.max_message_bytes);

@@ -16,9 +16,11 @@
 
 pub mod auth;
 pub mod listen;
+pub mod status;
 
 pub use auth::{check_bind, AttachToken, AuthError, Token, TokenCheck};
 pub use listen::{accepting, bind, read_ready_file, write_ready_file, BoundListener, ListenError};
+pub use status::{error_class, job_error_status};
 
 use std::time::Duration;
 use tonic::service::interceptor::InterceptorLayer;

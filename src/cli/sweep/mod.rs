@@ -296,7 +296,10 @@ pub fn run_spec(spec: &Spec, base: &Path, out: &Path, o: &Options) -> Result<Sum
     let (url, token) = match &o.target.cluster {
         Some(url) => {
             let token = match &o.target.token_file {
-                Some(f) => Some(plahx_coordinator::read_token(f).map_err(SweepError::Input)?),
+                Some(f) => Some(
+                    plahx_proto::grpc::Token::from_file(f)
+                        .map_err(|e| SweepError::Input(e.to_string()))?,
+                ),
                 None => None,
             };
             (url.clone(), token)
@@ -457,6 +460,7 @@ fn job_spec(
         node_limit: None,
         spread: spread.to_string(),
         no_mutex_pruning: false,
+        memory_limit_mib: None,
     }
 }
 
@@ -487,7 +491,7 @@ fn prepare_fast_downward(o: &Options, say: &dyn Fn(String)) -> Result<(), SweepE
     }
 }
 
-fn worker_count(url: &str, token: Option<String>) -> Result<usize, String> {
+fn worker_count(url: &str, token: Option<plahx_proto::grpc::Token>) -> Result<usize, String> {
     super::daemon::runtime().block_on(async {
         let mut c = super::client::jobs_client(url, token).await?;
         let r = c
