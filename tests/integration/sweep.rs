@@ -211,6 +211,10 @@ fn fast_downward_jobs_run_on_workers_and_are_validated() {
     assert_eq!(r["source"], "fast-downward");
     assert!(r["length"].as_u64().unwrap() > 0);
     assert!(
+        r["expansions"].as_u64().unwrap() > 0,
+        "read from Fast Downward's log: {r}"
+    );
+    assert!(
         r["cpu_seconds"].as_f64().unwrap() > 0.0,
         "Fast Downward's processes are counted: {r}"
     );

@@ -324,14 +324,16 @@ pub fn read_plan(path: &Path) -> Option<Vec<String>> {
     )
 }
 
-/// The number after the last occurrence of `marker` in the log.
+/// The number right after the last occurrence of `marker` in the log that has one (FD's
+/// "Expanded until last jump: N" follows its "Expanded N").
 fn last_number(log: &str, marker: &str) -> Option<f64> {
-    let at = log.rfind(marker)? + marker.len();
-    let digits: String = log[at..]
-        .chars()
-        .take_while(|c| c.is_ascii_digit() || *c == '.')
-        .collect();
-    digits.trim_end_matches('.').parse().ok()
+    log.rmatch_indices(marker).find_map(|(at, _)| {
+        let digits: String = log[at + marker.len()..]
+            .chars()
+            .take_while(|c| c.is_ascii_digit() || *c == '.')
+            .collect();
+        digits.trim_end_matches('.').parse().ok()
+    })
 }
 
 /// CPU seconds of this process and its reaped children (Fast Downward's driver reaps its
@@ -475,6 +477,7 @@ mod tests {
     #[test]
     fn log_numbers_are_the_last_ones() {
         let log = "[t=0.1s] Expanded 3 state(s).\n[t=0.2s] Expanded 17 state(s).\n\
+                   [t=0.2s] Expanded until last jump: 12 state(s).\n\
                    [t=0.2s] Search time: 0.05s\n";
         assert_eq!(last_number(log, "] Expanded "), Some(17.0));
         assert_eq!(last_number(log, "] Search time: "), Some(0.05));
