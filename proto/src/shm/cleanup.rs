@@ -33,7 +33,7 @@ pub struct CleanupReport {
 pub fn cleanup_stale(config: &ShmConfig) -> Result<CleanupReport, ShmError> {
     let iceoryx_config = config.iceoryx_config()?;
     let mut report = CleanupReport::default();
-    Node::<super::FutexIpc>::list(&iceoryx_config, |state| {
+    Node::<ipc_threadsafe::Service>::list(&iceoryx_config, |state| {
         match state {
             NodeState::Alive(_) => report.alive_nodes += 1,
             NodeState::Dead(view) => match view.try_remove_stale_resources() {

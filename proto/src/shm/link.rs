@@ -17,8 +17,8 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Thread-safe ports, so that the sender and receiver halves are `Send`; futex wake-ups.
-type Ipc = super::FutexIpc;
+/// Thread-safe ports, so that the sender and receiver halves are `Send`.
+type Ipc = ipc_threadsafe::Service;
 
 /// The user header of every frame. Its layout is part of the wire between two processes: the
 /// pinned type name makes iceoryx2 refuse to connect ends built with a different header.

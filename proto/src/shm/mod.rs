@@ -21,20 +21,17 @@
 //! gRPC instead. Chunking was not built: the generation messages (migrants, conflict deltas,
 //! bounds) are kilobytes, and the one large message (the ground task) travels over gRPC at Join.
 //!
-//! Threads: the ports are created with [`FutexIpc`], iceoryx2's `ipc_threadsafe` service type
-//! with futex wake-ups instead of unix datagram sockets, so a [`ShmSender`] and a
-//! [`ShmReceiver`] are `Send` and may live on different threads. Sending
+//! Threads: the ports are created with iceoryx2's `ipc_threadsafe` service type, so a
+//! [`ShmSender`] and a [`ShmReceiver`] are `Send` and may live on different threads. Sending
 //! never blocks (it is safe inside async code); receiving blocks in the listener, so async code
 //! uses [`ShmReceiver::into_async`], a thread that owns the receiver and forwards frames over a
 //! tokio channel (`plahx bench cluster` measures what that hop costs).
 
 mod cleanup;
 mod link;
-mod service;
 
 pub use cleanup::{cleanup_stale, leftover_files, remove_prefix, CleanupReport};
 pub use link::{AsyncShmReceiver, FrameHeader, ShmLink, ShmReceiver, ShmSender};
-pub use service::FutexIpc;
 
 use iceoryx2::prelude::{FileName, SemanticString};
 use std::fmt;
