@@ -27,7 +27,17 @@ pub struct RoundTrips {
     iterations: usize,
     warmup: usize,
     rows: Vec<Row>,
+    /// CPU the echo peer used while waiting for a frame that did not come: what a latency
+    /// gained by polling costs (a waiting receiver should cost nothing).
+    idle: Vec<IdleCpu>,
     targets: Targets,
+}
+
+#[derive(Serialize)]
+struct IdleCpu {
+    transport: &'static str,
+    /// CPU seconds per wall second of the waiting peer, in percent of one core.
+    percent: f64,
 }
 
 #[derive(Serialize)]
@@ -48,9 +58,14 @@ struct Targets {
 
 pub fn measure(args: &ClusterArgs) -> Result<RoundTrips, String> {
     let mut rows = Vec::new();
-    rows.extend(measure_shm(args, Duration::ZERO)?);
+    let mut idle = Vec::new();
+    let (shm, waiting) = measure_shm(args, Duration::ZERO)?;
+    rows.extend(shm);
+    idle.push(waiting);
     if args.spin_us > 0 {
-        rows.extend(measure_shm(args, Duration::from_micros(args.spin_us))?);
+        let (spin, waiting) = measure_shm(args, Duration::from_micros(args.spin_us))?;
+        rows.extend(spin);
+        idle.push(waiting);
     }
     rows.extend(measure_grpc(args)?);
     rows.extend(measure_tcp(args)?);
@@ -65,6 +80,7 @@ pub fn measure(args: &ClusterArgs) -> Result<RoundTrips, String> {
         iterations: args.iterations,
         warmup: args.warmup,
         rows,
+        idle,
         targets: Targets {
             shm_p50_us: 10.0,
             grpc_p50_us: 200.0,
@@ -97,8 +113,37 @@ fn row(transport: &'static str, bytes: usize, micros: Percentiles) -> Row {
     }
 }
 
-/// Without `spin`: the `shm` and `shm+tokio` rows; with it, the `shm+spin` rows.
-fn measure_shm(args: &ClusterArgs, spin: Duration) -> Result<Vec<Row>, String> {
+/// CPU seconds `pid` has used so far (user + system, from /proc).
+fn cpu_seconds_of(pid: i32) -> Result<f64, String> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .map_err(|e| format!("/proc/{pid}/stat: {e}"))?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let field = |i: usize| -> Result<f64, String> {
+        rest.split_whitespace()
+            .nth(i - 3)
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| format!("/proc/{pid}/stat: no field {i}"))
+    };
+    // SAFETY: sysconf only reads a constant of the system.
+    let ticks = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
+    Ok((field(14)? + field(15)?) / ticks)
+}
+
+/// The peer's CPU over one second in which no frame comes.
+fn idle_cpu(transport: &'static str, pid: i32) -> Result<IdleCpu, String> {
+    let (cpu, wall) = (cpu_seconds_of(pid)?, Instant::now());
+    std::thread::sleep(Duration::from_secs(1));
+    let used = cpu_seconds_of(pid)? - cpu;
+    Ok(IdleCpu {
+        transport,
+        percent: 100.0 * used / wall.elapsed().as_secs_f64(),
+    })
+}
+
+/// Without `spin`: the `shm` and `shm+tokio` rows; with it, the `shm+spin` rows. Also the
+/// peer's CPU while it waits.
+fn measure_shm(args: &ClusterArgs, spin: Duration) -> Result<(Vec<Row>, IdleCpu), String> {
     let mut config = ShmConfig::unique("bench");
     config.spin_before_wait = spin;
     let spin_us = spin.as_micros().to_string();
@@ -147,13 +192,14 @@ fn measure_shm(args: &ClusterArgs, spin: Duration) -> Result<Vec<Row>, String> {
         })?;
         rows.push(row("shm+tokio", size, micros));
     }
+    let idle = idle_cpu(if spin.is_zero() { "shm" } else { "shm+spin" }, peer.pid())?;
     sender.send(&[]).map_err(|e| e.to_string())?; // asks the peer to stop
     if !peer.wait_timeout(STUCK).is_some_and(|s| s.success()) {
         return Err("the shm peer did not stop cleanly".into());
     }
     drop((sender, frames, peer));
     remove_prefix(&config).map_err(|e| e.to_string())?;
-    Ok(rows)
+    Ok((rows, idle))
 }
 
 fn shm_round_trip(
@@ -299,6 +345,15 @@ impl RoundTrips {
                 ratio
             );
         }
+        let idle: Vec<String> = self
+            .idle
+            .iter()
+            .map(|i| format!("{} {:.1} %", i.transport, i.percent))
+            .collect();
+        println!(
+            "waiting peer's CPU with no frames for 1 s (% of a core): {}",
+            idle.join(", ")
+        );
         println!(
             "targets: shm p50 ≤ {} µs, gRPC p50 ≤ {} µs\n",
             self.targets.shm_p50_us, self.targets.grpc_p50_us
