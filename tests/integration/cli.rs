@@ -3,7 +3,7 @@
 //! logging through `RUST_LOG`. Everything here uses tasks written by the tests or bundled in
 //! the repository, so it runs without `../shared`.
 
-use crate::common::{self, code, json, run, stderr, write};
+use crate::common::{self, code, json, plan_args, run, stderr, write};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -143,18 +143,11 @@ fn every_planner_and_heuristic_prints_a_plan_that_validates() {
     let gp = write(dir.path(), "gripper-3.pddl", &common::gripper_problem(3));
     for (name, d, p) in [("blocks", &bd, &bp), ("gripper", &gd, &gp)] {
         // A* with hmax (admissible) gives the optimal length: no other plan is shorter.
-        let opt = run(&[
-            "plan",
-            "-d",
-            s(d),
-            "-p",
-            s(p),
-            "--planner",
-            "astar",
-            "--heuristic",
-            "max",
-            "--json",
-        ]);
+        let opt = run(&plan_args(
+            d,
+            p,
+            &["--planner", "astar", "--heuristic", "max", "--json"],
+        ));
         assert_eq!(code(&opt), 0, "{}", stderr(&opt));
         let optimal = json(&opt)["length"].as_u64().unwrap() as usize;
         for planner in ["plahx", "astar", "gbfs"] {
@@ -162,17 +155,7 @@ fn every_planner_and_heuristic_prints_a_plan_that_validates() {
                 if planner == "plahx" && h != "ff" {
                     continue; // plahx always uses hFF
                 }
-                let out = run(&[
-                    "plan",
-                    "-d",
-                    s(d),
-                    "-p",
-                    s(p),
-                    "--planner",
-                    planner,
-                    "--heuristic",
-                    h,
-                ]);
+                let out = run(&plan_args(d, p, &["--planner", planner, "--heuristic", h]));
                 assert_eq!(code(&out), 0, "{name} {planner} {h}: {}", stderr(&out));
                 let text = String::from_utf8_lossy(&out.stdout).into_owned();
                 let plan = write(dir.path(), &format!("{name}-{planner}-{h}.plan"), &text);
@@ -209,16 +192,7 @@ fn out_writes_an_ipc_plan_file() {
     assert_eq!(validate(&d, &p, &file).0, 0);
     // --json and --out together: the report on stdout, the same plan in the file.
     let file2 = dir.path().join("found2.plan");
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--json",
-        "--out",
-        s(&file2),
-    ]);
+    let out = run(&plan_args(&d, &p, &["--json", "--out", s(&file2)]));
     let v = json(&out);
     let listed: Vec<String> = v["plan"]
         .as_array()
@@ -276,18 +250,11 @@ fn resource_limits_have_their_own_exit_codes() {
     let dir = tempfile::tempdir().unwrap();
     let (d, p) = common::example_blocksworld();
     // The example needs more than one expansion (its plan has more than one step).
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--planner",
-        "astar",
-        "--node-limit",
-        "1",
-        "--json",
-    ]);
+    let out = run(&plan_args(
+        &d,
+        &p,
+        &["--planner", "astar", "--node-limit", "1", "--json"],
+    ));
     assert_eq!(code(&out), 21, "{}", stderr(&out));
     let v = json(&out);
     assert_eq!(
@@ -299,51 +266,31 @@ fn resource_limits_have_their_own_exit_codes() {
 
     let gd = write(dir.path(), "gripper.pddl", common::GRIPPER_DOMAIN);
     let gp = write(dir.path(), "gripper-12.pddl", &common::gripper_problem(12));
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&gd),
-        "-p",
-        s(&gp),
-        "--planner",
-        "astar",
-        "--time-limit",
-        "0.2",
-        "--json",
-    ]);
+    let out = run(&plan_args(
+        &gd,
+        &gp,
+        &["--planner", "astar", "--time-limit", "0.2", "--json"],
+    ));
     assert_eq!(code(&out), 23, "{}", stderr(&out));
     let v = json(&out);
     assert_eq!(
         (v["status"].as_str(), v["limit"].as_str()),
         (Some("limit"), Some("time"))
     );
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&gd),
-        "-p",
-        s(&gp),
-        "--planner",
-        "astar",
-        "--memory-limit",
-        "1",
-        "--json",
-    ]);
+    let out = run(&plan_args(
+        &gd,
+        &gp,
+        &["--planner", "astar", "--memory-limit", "1", "--json"],
+    ));
     assert_eq!(code(&out), 22, "{}", stderr(&out));
     let v = json(&out);
     assert_eq!(v["limit"].as_str(), Some("memory"));
     // Without --json the reason is on stderr.
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--planner",
-        "astar",
-        "--node-limit",
-        "1",
-    ]);
+    let out = run(&plan_args(
+        &d,
+        &p,
+        &["--planner", "astar", "--node-limit", "1"],
+    ));
     assert_eq!(code(&out), 21);
     assert!(stderr(&out).contains("limit"), "{}", stderr(&out));
 }

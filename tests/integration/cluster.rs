@@ -3,7 +3,7 @@
 //! survive. Every test uses its own free port, state directory and shared-memory prefix, and
 //! kills what it started when it ends.
 
-use crate::common::{self, code, json, stderr, write};
+use crate::common::{self, code, json, plan_args, stderr, write};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -218,16 +218,7 @@ fn outcome(v: &Value) -> Value {
 const CONFIG: &str = "population = 16\nislands = 4\nmigrate_every = 2\nseed = 3\n";
 
 fn in_process(config: &Path, d: &Path, p: &Path) -> Value {
-    let out = common::run(&[
-        "plan",
-        "-d",
-        s(d),
-        "-p",
-        s(p),
-        "--config",
-        s(config),
-        "--json",
-    ]);
+    let out = common::run(&plan_args(d, p, &["--config", s(config), "--json"]));
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     json(&out)
 }
@@ -253,18 +244,11 @@ fn two_workers_give_the_in_process_run(transport: &str) {
     let c = TestCluster::start(2, transport, None);
     let (d, p) = task(c.dir.path());
     let config = write(c.dir.path(), "plahx.toml", CONFIG);
-    let out = c.plahx(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--config",
-        s(&config),
-        "--json",
-        "--cluster",
-        &c.url,
-    ]);
+    let out = c.plahx(&plan_args(
+        &d,
+        &p,
+        &["--config", s(&config), "--json", "--cluster", &c.url],
+    ));
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let cluster = json(&out);
     assert_eq!(cluster["cluster"]["workers"], 2, "both workers ran islands");
@@ -493,16 +477,7 @@ fn single_machine_mode_leaves_no_process_behind() {
 fn a_restarted_coordinator_does_not_rerun_finished_jobs() {
     let mut c = TestCluster::start(1, "grpc", None);
     let (d, p) = common::example_blocksworld();
-    let first = c.plahx(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--json",
-        "--cluster",
-        &c.url,
-    ]);
+    let first = c.plahx(&plan_args(&d, &p, &["--json", "--cluster", &c.url]));
     assert_eq!(code(&first), 0, "{}", stderr(&first));
     // The coordinator dies; a new one starts on the same state directory.
     let _ = c.coordinator.kill();
@@ -510,16 +485,7 @@ fn a_restarted_coordinator_does_not_rerun_finished_jobs() {
     std::fs::remove_file(c.dir.path().join("ready")).unwrap();
     c.coordinator = TestCluster::spawn_coordinator(c.dir.path(), None, &c.prefix, &[]);
     c.url = format!("http://{}", c.wait_ready());
-    let again = c.plahx(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--json",
-        "--cluster",
-        &c.url,
-    ]);
+    let again = c.plahx(&plan_args(&d, &p, &["--json", "--cluster", &c.url]));
     assert_eq!(code(&again), 0, "{}", stderr(&again));
     assert_eq!(json(&again)["plan"], json(&first)["plan"]);
     let journal = std::fs::read_to_string(c.dir.path().join("state/jobs.jsonl")).unwrap();
@@ -576,16 +542,7 @@ fn queued_jobs_run_whole_on_the_workers_as_they_free_up() {
         let r = json(&out);
         assert_eq!(r["cluster"]["workers"], 1, "a whole job runs on one worker");
         check_valid(d, p, &r, c.dir.path());
-        let local = common::run(&[
-            "plan",
-            "-d",
-            s(d),
-            "-p",
-            s(p),
-            "--planner",
-            "astar",
-            "--json",
-        ]);
+        let local = common::run(&plan_args(d, p, &["--planner", "astar", "--json"]));
         assert_eq!(r["plan"], json(&local)["plan"]);
     }
     let status = json(&c.plahx(&["status", &c.url, "--json"]));
@@ -763,18 +720,11 @@ fn a_lying_worker_is_rejected_and_the_job_still_succeeds() {
         "rogue.toml",
         "population = 16\nislands = 4\nseed = 3\ngenerations = 8\nstop_after = 0\nstop_at_optimum = false\nstall_generations = 0\n",
     );
-    let out = c.plahx(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--config",
-        s(&config),
-        "--json",
-        "--cluster",
-        &c.url,
-    ]);
+    let out = c.plahx(&plan_args(
+        &d,
+        &p,
+        &["--config", s(&config), "--json", "--cluster", &c.url],
+    ));
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let lies = rogue.join().expect("the rogue worker ran");
     assert!(

@@ -9,6 +9,14 @@ pub fn plahx() -> Command {
 }
 
 /// Runs `plahx` with `args`, returning its output.
+/// `plan -d DOMAIN -p PROBLEM` and then `extra`: the arguments most tests give [`run`].
+pub fn plan_args<'a>(domain: &'a Path, problem: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let path = |p: &'a Path| p.to_str().expect("test paths are UTF-8");
+    let mut args = vec!["plan", "-d", path(domain), "-p", path(problem)];
+    args.extend_from_slice(extra);
+    args
+}
+
 pub fn run(args: &[&str]) -> Output {
     plahx().args(args).output().expect("plahx runs")
 }

@@ -20,7 +20,7 @@
 //! IPC logistics00 is left out: the reference reads its `(in ?obj ?obj)` declaration (a repeated
 //! parameter name) as a predicate of arity 1 and refuses the domain.
 
-use crate::common::{self, code, json, run};
+use crate::common::{self, code, json, plan_args, run};
 use plahx_core::pddl::{load_task, LiftedTask, ObjectId};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -159,18 +159,11 @@ fn unwords(w: &[String]) -> String {
 
 /// Runs `plahx plan` (A* + hFF, deterministic) and returns the printed plan.
 fn find_plan(inst: &Instance) -> Vec<String> {
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&inst.domain),
-        "-p",
-        s(&inst.problem),
-        "--planner",
-        "astar",
-        "--json",
-        "--time-limit",
-        "120",
-    ]);
+    let out = run(&plan_args(
+        &inst.domain,
+        &inst.problem,
+        &["--planner", "astar", "--json", "--time-limit", "120"],
+    ));
     assert_eq!(
         code(&out),
         0,
@@ -719,17 +712,11 @@ fn every_printed_plan_passes_plahx_validate() {
                     break;
                 };
                 let planner = ["plahx", "astar", "gbfs"][i % 3];
-                let out = run(&[
-                    "plan",
-                    "-d",
-                    s(d),
-                    "-p",
-                    s(p),
-                    "--planner",
-                    planner,
-                    "--time-limit",
-                    "30",
-                ]);
+                let out = run(&plan_args(
+                    d,
+                    p,
+                    &["--planner", planner, "--time-limit", "30"],
+                ));
                 let label = format!("{} {planner}", p.display());
                 match code(&out) {
                     0 => {

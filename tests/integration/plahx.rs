@@ -1,7 +1,7 @@
 //! `plahx plan --planner plahx` as a user runs it: the report, seeds, config files, the
 //! ablation switches, islands and threads, and the sensitivity sweep.
 
-use crate::common::{self, code, json, run, stderr, write};
+use crate::common::{self, code, json, plan_args, run, stderr, write};
 use serde_json::Value;
 
 fn s(p: &std::path::Path) -> &str {
@@ -103,18 +103,11 @@ fn plahx_is_the_default_and_reports_the_papers_metrics() {
 fn a_seed_fixes_the_run() {
     let (d, p) = common::example_blocksworld();
     let once = |threads: &str| {
-        let out = run(&[
-            "plan",
-            "-d",
-            s(&d),
-            "-p",
-            s(&p),
-            "--seed",
-            "7",
-            "--threads",
-            threads,
-            "--json",
-        ]);
+        let out = run(&plan_args(
+            &d,
+            &p,
+            &["--seed", "7", "--threads", threads, "--json"],
+        ));
         assert_eq!(code(&out), 0, "{}", stderr(&out));
         untimed(json(&out))
     };
@@ -136,34 +129,18 @@ fn config_files_and_flags_set_the_parameters() {
         "plahx.toml",
         "population = 6\ngenerations = 7\nmax_subspace = 5\n",
     );
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--config",
-        s(&cfg),
-        "--json",
-    ]);
+    let out = run(&plan_args(&d, &p, &["--config", s(&cfg), "--json"]));
     assert!(matches!(code(&out), 0 | 12), "{}", stderr(&out));
     let r = &json(&out)["plahx"];
     assert_eq!(r["population"], 6);
     assert!(r["generations"].as_u64().unwrap() <= 7);
     assert!(r["genome_length_max"].as_u64().unwrap() <= 5);
     // A flag beats the file.
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--config",
-        s(&cfg),
-        "--pop",
-        "3",
-        "--json",
-    ]);
+    let out = run(&plan_args(
+        &d,
+        &p,
+        &["--config", s(&cfg), "--pop", "3", "--json"],
+    ));
     assert_eq!(json(&out)["plahx"]["population"], 3);
     // Mistakes name the key.
     let bad = write(dir.path(), "bad.toml", "populaton = 6\n");
@@ -184,41 +161,33 @@ fn no_fallback_measures_the_pure_method() {
     let dir = tempfile::tempdir().unwrap();
     let (d, p) = corridor(dir.path(), 14);
     // The paper's method (random genomes, no guidance) in one generation.
-    let pure = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--paper",
-        "--generations",
-        "1",
-        "--no-fallback",
-        "--json",
-    ]);
+    let pure = run(&plan_args(
+        &d,
+        &p,
+        &["--paper", "--generations", "1", "--no-fallback", "--json"],
+    ));
     assert_eq!(code(&pure), 12, "{}", stderr(&pure));
     let v = json(&pure);
     assert_eq!(v["status"], "no_plan");
     assert_eq!(v["plahx"]["fallback_used"], false);
-    let full = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        // The same search with the fallback on (`--paper` turns it off).
-        "--seeding",
-        "random",
-        "--variation",
-        "paper",
-        "--local-search",
-        "astar",
-        "--effort",
-        "fixed",
-        "--generations",
-        "1",
-        "--json",
-    ]);
+    let full = run(&plan_args(
+        &d,
+        &p,
+        &[
+            // The same search with the fallback on (`--paper` turns it off).
+            "--seeding",
+            "random",
+            "--variation",
+            "paper",
+            "--local-search",
+            "astar",
+            "--effort",
+            "fixed",
+            "--generations",
+            "1",
+            "--json",
+        ],
+    ));
     assert_eq!(code(&full), 0, "{}", stderr(&full));
     let v = json(&full);
     assert_eq!(v["plahx"]["source"]["kind"], "fallback");
@@ -228,27 +197,12 @@ fn no_fallback_measures_the_pure_method() {
 #[test]
 fn no_conflicts_keeps_every_weight_at_one() {
     let (d, p) = common::example_blocksworld();
-    let with = json(&run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--generations",
-        "10",
-        "--json",
-    ]));
-    let without = json(&run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--generations",
-        "10",
-        "--no-conflicts",
-        "--json",
-    ]));
+    let with = json(&run(&plan_args(&d, &p, &["--generations", "10", "--json"])));
+    let without = json(&run(&plan_args(
+        &d,
+        &p,
+        &["--generations", "10", "--no-conflicts", "--json"],
+    )));
     assert!(with["plahx"]["conflicted_pairs"].as_u64().unwrap() > 0);
     assert_eq!(without["plahx"]["conflicted_pairs"], 0);
 }
@@ -256,22 +210,21 @@ fn no_conflicts_keeps_every_weight_at_one() {
 #[test]
 fn islands_run_with_migration() {
     let (d, p) = common::example_blocksworld();
-    let out = run(&[
-        "plan",
-        "-d",
-        s(&d),
-        "-p",
-        s(&p),
-        "--islands",
-        "4",
-        "--migrate-every",
-        "2",
-        "--migrants",
-        "2",
-        "--threads",
-        "2",
-        "--json",
-    ]);
+    let out = run(&plan_args(
+        &d,
+        &p,
+        &[
+            "--islands",
+            "4",
+            "--migrate-every",
+            "2",
+            "--migrants",
+            "2",
+            "--threads",
+            "2",
+            "--json",
+        ],
+    ));
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let v = json(&out);
     assert_eq!(v["plahx"]["islands"], 4);
