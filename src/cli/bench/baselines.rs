@@ -2,11 +2,16 @@
 //! running Fast Downward as the reference planner (found and run as the workers do, its plans
 //! checked by our validator), CPU clocks and medians.
 
+use crate::cli::sweep::results::ResultLine;
+use crate::cli::sweep::spec::{ProblemSet, Spec};
+use crate::cli::sweep::{run_spec, Options, SweepError, Target};
+use crate::cli::Exit;
 use plahx_core::pddl::SourceFile;
 use plahx_core::planner::Status;
 use plahx_core::search::LimitKind;
 use plahx_worker::fast_downward;
 pub use plahx_worker::fast_downward::FastDownward;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// CPU seconds of the calling thread (our planners are single-threaded per run).
@@ -74,6 +79,163 @@ pub fn shared_dir(arg: &Option<PathBuf>) -> Result<PathBuf, String> {
                     .join(", ")
             )
         })
+}
+
+/// IPC instances named `FOLDER/PROBLEM` (comma-separated; under
+/// `benchmarks/ipc/downward-benchmarks`, or `hanoi/…` under
+/// `benchmarks/ipc/classical-domains/classical`) as the sweep engine's problem sets, one per
+/// instance, in the list's order, grouped as `{group_prefix}FOLDER`.
+pub fn ipc_problem_sets(
+    list: &str,
+    shared: &Path,
+    group_prefix: &str,
+) -> Result<Vec<ProblemSet>, String> {
+    let fd_bench = shared.join("benchmarks/ipc/downward-benchmarks");
+    let classical = shared.join("benchmarks/ipc/classical-domains/classical");
+    let mut sets = Vec::new();
+    for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (folder, problem) = item
+            .rsplit_once('/')
+            .ok_or_else(|| format!("instance `{item}`: expected FOLDER/PROBLEM"))?;
+        let base = if fd_bench.join(folder).is_dir() {
+            fd_bench.join(folder)
+        } else {
+            classical.join(folder)
+        };
+        let problem = base.join(format!("{}.pddl", problem.trim_end_matches(".pddl")));
+        for f in [&base.join("domain.pddl"), &problem] {
+            if !f.is_file() {
+                return Err(format!("instance `{item}`: no file {}", f.display()));
+            }
+        }
+        sets.push(ProblemSet {
+            domain: base.join("domain.pddl"),
+            problems: problem.display().to_string(),
+            group: Some(format!("{group_prefix}{folder}")),
+        });
+    }
+    Ok(sets)
+}
+
+/// Runs a bench's `spec` on a single-machine cluster of `workers` (1: one job at a time, for
+/// clean timings) and returns its result lines. `keep`: the sweep directory to keep (a rerun
+/// skips finished jobs); without it a scratch directory is used and removed. Errors are
+/// printed and returned as the exit code.
+pub fn run_bench_spec(
+    spec: &Spec,
+    keep: Option<&Path>,
+    workers: usize,
+    fast_downward: Option<PathBuf>,
+) -> Result<Vec<ResultLine>, Exit> {
+    static SCRATCH: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let scratch = std::env::temp_dir().join(format!(
+        "plahx-bench-{}-{}",
+        std::process::id(),
+        SCRATCH.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+    ));
+    let work = keep.map_or_else(|| scratch.clone(), Path::to_path_buf);
+    let options = Options {
+        target: Target {
+            cluster: None,
+            token_file: None,
+            workers: Some(workers.max(1)),
+            transport: "shm".into(),
+            in_flight: Some(workers.max(1)),
+        },
+        fast_downward,
+        shard: None,
+        retry_failed: false,
+        list: false,
+        quiet: false,
+    };
+    let result = run_spec(spec, Path::new("."), &work, &options);
+    let lines = crate::cli::sweep::results::read_all(&work);
+    if keep.is_none() {
+        let _ = std::fs::remove_dir_all(&scratch);
+    }
+    let fail = |e: String, exit: Exit| {
+        eprintln!("error: {e}");
+        exit
+    };
+    match result {
+        Ok(s) if s.interrupted => return Err(Exit::Interrupted),
+        Ok(_) => {}
+        Err(SweepError::Input(e)) => return Err(fail(e, Exit::InputError)),
+        Err(SweepError::Run(e)) => return Err(fail(e, Exit::Failure)),
+    }
+    lines.map_err(|e| fail(e, Exit::Failure))
+}
+
+/// One planner's run of one instance in a bench's tables, from its sweep result line.
+#[derive(Serialize, Clone, Debug, Default)]
+pub struct Run {
+    pub planner: String,
+    pub status: String,
+    pub length: Option<u64>,
+    /// The worker's CPU seconds for the job (Fast Downward: its whole process tree).
+    pub cpu_s: Option<f64>,
+    pub search_s: Option<f64>,
+    pub expanded: Option<u64>,
+    pub valid: Option<bool>,
+    /// PLAHX only: `population`, `fallback` or `polish`.
+    pub source: Option<String>,
+    /// PLAHX only: seconds from the run's start to its first archived plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_plan_s: Option<f64>,
+    /// PLAHX only: LM-cut(s_I), a lower bound on every plan's cost.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lower_bound: Option<u64>,
+}
+
+impl Run {
+    /// `planner`'s run of `instance` (in `group`) among `lines`, or a `missing` one.
+    pub fn find(lines: &[ResultLine], group: &str, instance: &str, planner: &str) -> Run {
+        lines
+            .iter()
+            .find(|l| l.group == group && l.instance == instance && l.planner == planner)
+            .map_or_else(
+                || Run {
+                    planner: planner.to_string(),
+                    status: "missing".into(),
+                    ..Run::default()
+                },
+                Run::from_line,
+            )
+    }
+
+    fn from_line(l: &ResultLine) -> Run {
+        let solved = l.status == "solved";
+        Run {
+            planner: l.planner.clone(),
+            status: if l.status == "error" {
+                format!("error: {}", l.reason.as_deref().unwrap_or(""))
+            } else {
+                l.status.clone()
+            },
+            length: l.length.map(|x| x as u64),
+            cpu_s: if solved { l.cpu_seconds } else { None },
+            search_s: if solved { l.search_seconds } else { None },
+            expanded: Some(l.expansions),
+            valid: solved.then_some(true),
+            source: l.source.clone(),
+            first_plan_s: l.first_plan_seconds,
+            lower_bound: l.lower_bound,
+        }
+    }
+}
+
+/// The (group, instance) keys of a bench's problem sets, in their order (each set is one
+/// instance, named by its file stem as the sweep names it).
+pub fn instance_keys(sets: &[ProblemSet]) -> Vec<(String, String)> {
+    sets.iter()
+        .map(|s| {
+            let stem = Path::new(&s.problems)
+                .file_stem()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            (s.group.clone().unwrap_or_default(), stem)
+        })
+        .collect()
 }
 
 /// Fast Downward for a bench, found as a sweep's workers find it: `--fast-downward PATH`,

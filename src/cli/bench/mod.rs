@@ -9,7 +9,6 @@ mod ground;
 mod import;
 mod planners;
 mod scale;
-mod scale_runs;
 mod sweep;
 mod translate;
 

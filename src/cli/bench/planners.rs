@@ -10,10 +10,8 @@
 //! Ratios are per domain: the sum of a planner's times over the instances both it and
 //! lama-first solved, divided by lama-first's sum.
 
-use super::baselines::shared_dir;
-use crate::cli::sweep::results::ResultLine;
-use crate::cli::sweep::spec::{GenerateSet, ProblemSet, Spec};
-use crate::cli::sweep::{run_spec, Options, SweepError, Target};
+use super::baselines::{ipc_problem_sets, run_bench_spec, shared_dir, Run};
+use crate::cli::sweep::spec::{GenerateSet, Spec};
 use crate::cli::Exit;
 use clap::Args;
 use serde::Serialize;
@@ -59,19 +57,6 @@ pub struct PlannersArgs {
     fast_downward: Option<PathBuf>,
 }
 
-#[derive(Serialize, Clone, Debug, Default)]
-struct Run {
-    planner: String,
-    status: String,
-    length: Option<u64>,
-    cpu_s: Option<f64>,
-    search_s: Option<f64>,
-    expanded: Option<u64>,
-    valid: Option<bool>,
-    /// PLAHX only: `population`, `fallback` or `polish`.
-    source: Option<String>,
-}
-
 #[derive(Serialize, Debug)]
 struct Row {
     group: String,
@@ -101,32 +86,11 @@ struct Summary {
 
 /// The spec of these flags: IPC instances as problem sets, paper domains generated.
 fn spec(a: &PlannersArgs, shared: &Path) -> Result<Spec, String> {
-    let mut problems = Vec::new();
-    if a.ipc != "none" {
-        let fd_bench = shared.join("benchmarks/ipc/downward-benchmarks");
-        let classical = shared.join("benchmarks/ipc/classical-domains/classical");
-        for item in a.ipc.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let (folder, problem) = item
-                .rsplit_once('/')
-                .ok_or_else(|| format!("instance `{item}`: expected FOLDER/PROBLEM"))?;
-            let base = if fd_bench.join(folder).is_dir() {
-                fd_bench.join(folder)
-            } else {
-                classical.join(folder)
-            };
-            let problem = base.join(format!("{}.pddl", problem.trim_end_matches(".pddl")));
-            for f in [&base.join("domain.pddl"), &problem] {
-                if !f.is_file() {
-                    return Err(format!("instance `{item}`: no file {}", f.display()));
-                }
-            }
-            problems.push(ProblemSet {
-                domain: base.join("domain.pddl"),
-                problems: problem.display().to_string(),
-                group: Some(format!("ipc/{folder}")),
-            });
-        }
-    }
+    let problems = if a.ipc == "none" {
+        Vec::new()
+    } else {
+        ipc_problem_sets(&a.ipc, shared, "ipc/")?
+    };
     let generate = if a.paper > 0 {
         ["blocks", "hanoi", "grippers", "rearrangement"]
             .map(|d| GenerateSet {
@@ -151,24 +115,6 @@ fn spec(a: &PlannersArgs, shared: &Path) -> Result<Spec, String> {
     })
 }
 
-fn to_run(l: &ResultLine) -> Run {
-    let solved = l.status == "solved";
-    Run {
-        planner: l.planner.clone(),
-        status: if l.status == "error" {
-            format!("error: {}", l.reason.as_deref().unwrap_or(""))
-        } else {
-            l.status.clone()
-        },
-        length: l.length.map(|x| x as u64),
-        cpu_s: if solved { l.cpu_seconds } else { None },
-        search_s: if solved { l.search_seconds } else { None },
-        expanded: Some(l.expansions),
-        valid: solved.then_some(true),
-        source: l.source.clone(),
-    }
-}
-
 pub fn run(a: PlannersArgs) -> Exit {
     let shared = match shared_dir(&a.shared) {
         Ok(d) => d,
@@ -187,45 +133,14 @@ pub fn run(a: PlannersArgs) -> Exit {
             return Exit::InputError;
         }
     };
-    let scratch = std::env::temp_dir().join(format!("plahx-planners-{}", std::process::id()));
-    let work = a.work_dir.clone().unwrap_or_else(|| scratch.clone());
-    let options = Options {
-        target: Target {
-            cluster: None,
-            token_file: None,
-            workers: Some(a.workers.max(1)),
-            transport: "shm".into(),
-            in_flight: Some(a.workers.max(1)),
-        },
-        fast_downward: a.fast_downward.clone(),
-        shard: None,
-        retry_failed: false,
-        list: false,
-        quiet: false,
-    };
-    let result = run_spec(&spec, Path::new("."), &work, &options);
-    let lines = crate::cli::sweep::results::read_all(&work);
-    if a.work_dir.is_none() {
-        let _ = std::fs::remove_dir_all(&scratch);
-    }
-    match result {
-        Ok(s) if s.interrupted => return Exit::Interrupted,
-        Ok(_) => {}
-        Err(SweepError::Input(e)) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-        Err(SweepError::Run(e)) => {
-            eprintln!("error: {e}");
-            return Exit::Failure;
-        }
-    }
-    let lines = match lines {
+    let lines = match run_bench_spec(
+        &spec,
+        a.work_dir.as_deref(),
+        a.workers,
+        a.fast_downward.clone(),
+    ) {
         Ok(l) => l,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::Failure;
-        }
+        Err(exit) => return exit,
     };
     let mut keys: Vec<(String, String)> = Vec::new();
     for l in &lines {
@@ -239,19 +154,7 @@ pub fn run(a: PlannersArgs) -> Exit {
         .map(|(group, instance)| Row {
             runs: PLANNERS
                 .iter()
-                .map(|p| {
-                    lines
-                        .iter()
-                        .find(|l| l.group == group && l.instance == instance && l.planner == *p)
-                        .map_or_else(
-                            || Run {
-                                planner: p.to_string(),
-                                status: "missing".into(),
-                                ..Run::default()
-                            },
-                            to_run,
-                        )
-                })
+                .map(|p| Run::find(&lines, &group, &instance, p))
                 .collect(),
             group,
             instance,

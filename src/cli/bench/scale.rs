@@ -5,15 +5,19 @@
 //! rather than the fallback or the polishing search), the summed plan lengths against
 //! lama-first's over the instances both solved (and how many plans are no longer than
 //! lama-first's), the gap to LM-cut's bound, and the median per-instance CPU-time ratio
-//! plahx / lama-first. Timing as in `bench planners` (ours: this thread's CPU from parsing to
-//! the validated plan; Fast Downward: its process tree).
+//! plahx / lama-first.
+//!
+//! It is a spec run by the sweep engine, as `bench planners` is: every planner is a job on the
+//! one worker of a single-machine cluster, so jobs never compete for the cores; "cpu" is the
+//! worker's CPU seconds for the job (parsing to validated plan; Fast Downward: its process
+//! tree), and every plan passed our validator on the worker and again on the coordinator.
 //!
 //! With `--pop 20,80,…` it runs the N_pop scaling experiment instead: PLAHX only, once per
 //! population size, with islands of 20 members (N_pop / 20 islands, at least one), and prints
 //! success, seconds to the first plan, the best cost and the source per N_pop.
 
-use super::baselines::{fast_downward, median, shared_dir, FastDownward};
-use super::scale_runs::{bench_config, fd, run_ours, Instance, Run};
+use super::baselines::{instance_keys, ipc_problem_sets, median, run_bench_spec, shared_dir, Run};
+use crate::cli::sweep::spec::{ProblemSet, Spec};
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::plahx::PlahxConfig;
@@ -37,9 +41,12 @@ pub struct ScaleArgs {
     /// The benchmark instances (a directory with `benchmarks/`); default as for `bench compare`.
     #[arg(long, value_name = "DIR")]
     shared: Option<PathBuf>,
-    /// Fast Downward's driver [default: $FAST_DOWNWARD, else the up-fast-downward package].
+    /// Fast Downward's driver [default: as `plahx sweep` finds it].
     #[arg(long, value_name = "PATH")]
     fast_downward: Option<PathBuf>,
+    /// Keep the sweep here (results.jsonl: a rerun skips finished jobs).
+    #[arg(long, value_name = "DIR")]
+    work_dir: Option<PathBuf>,
     /// IPC instances as FOLDER/PROBLEM (under benchmarks/ipc/downward-benchmarks, or
     /// `hanoi/…` under benchmarks/ipc/classical-domains/classical), comma-separated.
     #[arg(long, value_name = "SET", default_value = DEFAULT_SET)]
@@ -104,7 +111,7 @@ pub fn run(a: ScaleArgs) -> Exit {
     if cfg!(debug_assertions) {
         eprintln!("warning: this is a debug build; build with --release for meaningful timings");
     }
-    let insts = match ipc_instances(&a.ipc, &shared) {
+    let sets = match ipc_problem_sets(&a.ipc, &shared, "") {
         Ok(v) => v,
         Err(e) => {
             eprintln!("error: {e}");
@@ -119,76 +126,75 @@ pub fn run(a: ScaleArgs) -> Exit {
         }
     };
     if a.pop.is_empty() {
-        let fd = match fast_downward(&a.fast_downward) {
-            Ok(fd) => fd,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return Exit::InputError;
-            }
-        };
-        compare(&a, &fd, &insts, &config)
+        compare(&a, sets, &config)
     } else {
-        pop_scaling(&a, &insts, &config)
+        pop_scaling(&a, sets, &config)
     }
 }
 
-fn ipc_instances(list: &str, shared: &Path) -> Result<Vec<Instance>, String> {
-    let fd_bench = shared.join("benchmarks/ipc/downward-benchmarks");
-    let classical = shared.join("benchmarks/ipc/classical-domains/classical");
-    let mut out = Vec::new();
-    for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let (folder, problem) = item
-            .rsplit_once('/')
-            .ok_or_else(|| format!("instance `{item}`: expected FOLDER/PROBLEM"))?;
-        let base = if fd_bench.join(folder).is_dir() {
-            fd_bench.join(folder)
-        } else {
-            classical.join(folder)
-        };
-        let inst = Instance {
-            group: folder.to_string(),
-            name: problem.to_string(),
-            domain: base.join("domain.pddl"),
-            problem: base.join(format!("{}.pddl", problem.trim_end_matches(".pddl"))),
-        };
-        for f in [&inst.domain, &inst.problem] {
-            if !f.is_file() {
-                return Err(format!("instance `{item}`: no file {}", f.display()));
-            }
+/// The PLAHX configuration of a benchmark: `file` (over the paper's configuration when
+/// `paper`), else the default or the paper's, with `seed`.
+fn bench_config(file: Option<&Path>, paper: bool, seed: u64) -> Result<PlahxConfig, String> {
+    let base = paper.then(PlahxConfig::paper);
+    let config = match file {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            PlahxConfig::from_toml_over(&text, base)
+                .map_err(|e| format!("{}: {e}", path.display()))?
         }
-        out.push(inst);
-    }
-    Ok(out)
+        None => base.unwrap_or_default(),
+    };
+    Ok(PlahxConfig { seed, ..config })
 }
 
-fn compare(
+/// The spec of one bench run: `planners` on the instances, PLAHX with `config`.
+fn spec(
     a: &ScaleArgs,
-    fd_driver: &FastDownward,
-    insts: &[Instance],
+    sets: Vec<ProblemSet>,
+    planners: &[&str],
     config: &PlahxConfig,
-) -> Exit {
-    let mut rows = Vec::new();
-    for (k, inst) in insts.iter().enumerate() {
-        eprintln!("[{}/{}] {} {}", k + 1, insts.len(), inst.group, inst.name);
-        let runs: Vec<Run> = PLANNERS
-            .iter()
-            .map(|&p| {
-                if p.starts_with("fd-") {
-                    fd(p, inst, fd_driver, a.timeout)
-                } else {
-                    run_ours(p, inst, a.timeout, config)
-                }
-            })
-            .collect();
-        let row = Row {
-            group: inst.group.clone(),
-            instance: inst.name.clone(),
-            runs,
-        };
-        if a.json {
-            println!("{}", serde_json::to_string(&row).expect("rows serialise"));
+) -> Result<Spec, Exit> {
+    let plahx = toml::Table::try_from(config).map_err(|e| {
+        eprintln!("error: the PLAHX configuration: {e}");
+        Exit::Failure
+    })?;
+    Ok(Spec {
+        title: Some("PLAHX at scale (bench scale)".into()),
+        problems: sets,
+        planners: planners.iter().map(|p| p.to_string()).collect(),
+        seeds: vec![config.seed],
+        time_limit: a.timeout,
+        heuristic: "ff".into(),
+        spread: "never".into(),
+        plahx,
+        ..Spec::default()
+    })
+}
+
+fn compare(a: &ScaleArgs, sets: Vec<ProblemSet>, config: &PlahxConfig) -> Exit {
+    let keys = instance_keys(&sets);
+    let lines = match spec(a, sets, &PLANNERS, config)
+        .and_then(|s| run_bench_spec(&s, a.work_dir.as_deref(), 1, a.fast_downward.clone()))
+    {
+        Ok(l) => l,
+        Err(exit) => return exit,
+    };
+    let rows: Vec<Row> = keys
+        .into_iter()
+        .map(|(group, instance)| Row {
+            runs: PLANNERS
+                .iter()
+                .map(|p| Run::find(&lines, &group, &instance, p))
+                .collect(),
+            group,
+            instance,
+        })
+        .collect();
+    if a.json {
+        for row in &rows {
+            println!("{}", serde_json::to_string(row).expect("rows serialise"));
         }
-        rows.push(row);
     }
     let groups = super::groups_in_order(rows.iter().map(|r| r.group.as_str()));
     let mut summaries: Vec<Summary> = groups
@@ -246,7 +252,7 @@ fn summarise(group: &str, rows: &[&Row]) -> Summary {
             .iter()
             .filter_map(|r| {
                 let p = plahx(r);
-                Some(p.length?.saturating_sub(p.lower_bound? as u64))
+                Some(p.length?.saturating_sub(p.lower_bound?))
             })
             .sum(),
         median_cpu_ratio: median(&ratios),
@@ -325,33 +331,36 @@ struct PopRow {
     run: Run,
 }
 
-fn pop_scaling(a: &ScaleArgs, insts: &[Instance], base: &PlahxConfig) -> Exit {
+fn pop_scaling(a: &ScaleArgs, sets: Vec<ProblemSet>, base: &PlahxConfig) -> Exit {
+    let keys = instance_keys(&sets);
     let mut rows = Vec::new();
-    for (k, inst) in insts.iter().enumerate() {
-        for &n in &a.pop {
-            eprintln!(
-                "[{}/{}] {} {} N_pop {n}",
-                k + 1,
-                insts.len(),
-                inst.group,
-                inst.name
-            );
-            let islands = (n / 20).max(1);
-            let config = PlahxConfig {
-                population: n,
-                islands,
-                ..base.clone()
-            };
-            if let Err(e) = config.check() {
-                eprintln!("error: N_pop {n}: {e}");
-                return Exit::InputError;
-            }
+    for &n in &a.pop {
+        eprintln!("N_pop {n}: {} instance(s)", keys.len());
+        let islands = (n / 20).max(1);
+        let config = PlahxConfig {
+            population: n,
+            islands,
+            ..base.clone()
+        };
+        if let Err(e) = config.check() {
+            eprintln!("error: N_pop {n}: {e}");
+            return Exit::InputError;
+        }
+        let sets = sets.iter().map(ProblemSet::clone).collect();
+        let keep = a.work_dir.as_ref().map(|d| d.join(format!("pop-{n}")));
+        let lines = match spec(a, sets, &["plahx"], &config)
+            .and_then(|s| run_bench_spec(&s, keep.as_deref(), 1, a.fast_downward.clone()))
+        {
+            Ok(l) => l,
+            Err(exit) => return exit,
+        };
+        for (group, instance) in &keys {
             let row = PopRow {
-                group: inst.group.clone(),
-                instance: inst.name.clone(),
+                group: group.clone(),
+                instance: instance.clone(),
                 population: n,
                 islands,
-                run: run_ours("plahx", inst, a.timeout, &config),
+                run: Run::find(&lines, group, instance, "plahx"),
             };
             if a.json {
                 println!("{}", serde_json::to_string(&row).expect("rows serialise"));

@@ -49,6 +49,12 @@ pub struct ResultLine {
     pub effective_space_mean: Option<f64>,
     pub pscr: Option<f64>,
     pub generations: Option<usize>,
+    /// plahx: wall seconds from the run's start to its first archived plan.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_plan_seconds: Option<f64>,
+    /// plahx: LM-cut(s_I), a lower bound on every plan's cost (when computed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lower_bound: Option<u64>,
     /// Unix seconds when the job's result arrived.
     pub finished_at: f64,
 }
@@ -92,6 +98,12 @@ impl ResultLine {
             line.effective_space_mean = plahx["effective_space_mean"].as_f64();
             line.pscr = plahx["pscr"].as_f64();
             line.generations = u(&plahx["generations"]);
+            line.first_plan_seconds = plahx["archive"].as_array().and_then(|a| {
+                a.iter()
+                    .filter_map(|p| p["seconds"].as_f64())
+                    .reduce(f64::min)
+            });
+            line.lower_bound = plahx["lower_bound"].as_u64();
         }
         line.source = solved
             .then(|| match job.planner.as_str() {

@@ -67,7 +67,7 @@ fn default_spread() -> String {
     "auto".into()
 }
 
-#[derive(Deserialize, Debug)]
+#[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemSet {
     pub domain: PathBuf,
