@@ -92,18 +92,23 @@ struct Prepared {
     task: GroundTask,
 }
 
-fn prepare(spec: &v1::JobSpec) -> Result<Prepared, JobError> {
+/// The job's task as read (every job: its input is checked here and its plan validated on
+/// it); grounding waits until a job spreads, since a whole job is grounded on its worker.
+fn read_task(spec: &v1::JobSpec) -> Result<LiftedTask, JobError> {
     let d = SourceFile::new(spec.domain_name.clone(), spec.domain_pddl.clone());
     let p = SourceFile::new(spec.problem_name.clone(), spec.problem_pddl.clone());
     let (lifted, _warnings) = parse_task(&d, &p).map_err(|e| JobError::Input(e.to_string()))?;
-    let task = plahx_core::ground::ground_with(
-        &lifted,
+    Ok(lifted)
+}
+
+fn ground_task(spec: &v1::JobSpec, lifted: &LiftedTask) -> GroundTask {
+    plahx_core::ground::ground_with(
+        lifted,
         &plahx_core::ground::GroundOptions {
             mutex_pruning: !spec.no_mutex_pruning,
             ..Default::default()
         },
-    );
-    Ok(Prepared { lifted, task })
+    )
 }
 
 fn plahx_config(spec: &v1::JobSpec) -> Result<PlahxConfig, JobError> {
@@ -159,20 +164,27 @@ impl RunObserver for Observer {
 /// the barrier's round trip not to matter, and only when no other job is waiting for the
 /// workers it would take (whole jobs on separate workers make a sweep faster than one job
 /// on all of them). DESIGN.md explains the rule.
-fn spreads(shared: &Shared, spec: &v1::JobSpec, task: &GroundTask) -> Result<bool, JobError> {
+/// Grounds only when the cheap conditions leave the choice open; the ground task comes back
+/// for the spreading job to use.
+fn spreads(
+    shared: &Shared,
+    spec: &v1::JobSpec,
+    lifted: &LiftedTask,
+) -> Result<Option<GroundTask>, JobError> {
     if spec.planner != "plahx" {
-        return Ok(false);
+        return Ok(None);
     }
     match spec.spread.as_str() {
-        "always" => return Ok(true),
-        "never" => return Ok(false),
+        "always" => return Ok(Some(ground_task(spec, lifted))),
+        "never" => return Ok(None),
         _ => {}
     }
     let config = plahx_config(spec)?;
     if config.islands < 2 || shared.has_queued() || shared.registry().free().is_empty() {
-        return Ok(false);
+        return Ok(None);
     }
-    Ok(generation_seconds(task, &config) >= SPREAD_ABOVE_SECONDS)
+    let task = ground_task(spec, lifted);
+    Ok((generation_seconds(&task, &config) >= SPREAD_ABOVE_SECONDS).then_some(task))
 }
 
 /// A generation shorter than this runs whole on one worker under `auto`.
@@ -208,12 +220,16 @@ pub fn run(
 ) -> JobOutcome {
     let started = Instant::now();
     let result = (|| {
-        let prepared = prepare(&spec)?;
+        let lifted = read_task(&spec)?;
+        let ground = spreads(&shared, &spec, &lifted)?;
+        // |A| and |F| are known here only for a spreading job (a whole job grounds on its
+        // worker, whose report carries them): 0 otherwise.
+        let size = |f: fn(&GroundTask) -> usize| ground.as_ref().map_or(0, |t| f(t) as u32);
         shared.emit(
             &job,
             v1::job_event::Kind::Accepted(v1::JobAccepted {
-                ground_actions: prepared.task.actions.len() as u32,
-                ground_facts: prepared.task.facts.len() as u32,
+                ground_actions: size(|t| t.actions.len()),
+                ground_facts: size(|t| t.facts.len()),
                 islands: 0,
                 workers: shared
                     .registry()
@@ -223,16 +239,18 @@ pub fn run(
                     .collect(),
             }),
         );
-        if spreads(&shared, &spec, &prepared.task)? {
-            let mut workers = vec![first];
-            while let Some(w) = shared.claim_worker(&job, false) {
-                workers.push(w);
+        match ground {
+            Some(task) => {
+                let mut workers = vec![first];
+                while let Some(w) = shared.claim_worker(&job, false) {
+                    workers.push(w);
+                }
+                let prepared = Prepared { lifted, task };
+                spread(
+                    &shared, &job, &spec, &prepared, inbox, cancel, started, workers,
+                )
             }
-            spread(
-                &shared, &job, &spec, &prepared, inbox, cancel, started, workers,
-            )
-        } else {
-            whole(&shared, &job, &spec, &prepared, inbox, cancel, first)
+            None => whole(&shared, &job, &spec, &lifted, inbox, cancel, first),
         }
     })();
     match result {
@@ -298,7 +316,7 @@ fn whole(
     shared: &Arc<Shared>,
     job: &str,
     spec: &v1::JobSpec,
-    p: &Prepared,
+    lifted: &LiftedTask,
     inbox: Receiver<JobInput>,
     cancel: Arc<AtomicBool>,
     first: String,
@@ -335,7 +353,7 @@ fn whole(
                     }));
                     stats.messages_received += 1;
                     stats.worker_busy_seconds = done.cpu_seconds;
-                    return checked_report(p, &done.report_json, &stats);
+                    return checked_report(lifted, &done.report_json, &stats);
                 }
                 Ok(JobInput::JobFailed { worker: w, failed }) if w == worker => {
                     return Err(JobError::Internal(format!(
@@ -382,11 +400,15 @@ fn wait_for_worker(
 }
 
 /// A worker's report, its plan re-validated on the coordinator's own reading of the task.
-fn checked_report(p: &Prepared, json: &str, stats: &ClusterStats) -> Result<String, JobError> {
+fn checked_report(
+    lifted: &LiftedTask,
+    json: &str,
+    stats: &ClusterStats,
+) -> Result<String, JobError> {
     let mut report: PlanReport = serde_json::from_str(json)
         .map_err(|e| JobError::Internal(format!("unreadable report from a worker: {e}")))?;
     if report.status == Status::Solved {
-        match validate_names(&p.lifted, &report.plan) {
+        match validate_names(lifted, &report.plan) {
             Ok(Verdict::Valid { .. }) => {}
             other => {
                 report.status = Status::InternalError;
