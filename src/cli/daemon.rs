@@ -39,6 +39,11 @@ pub struct CoordinatorArgs {
     /// How long a job waits for a first worker (seconds).
     #[arg(long, default_value_t = 30.0, value_name = "S")]
     worker_wait: f64,
+    /// The largest gRPC message accepted or sent (MiB); a larger task or report is refused
+    /// with OUT_OF_RANGE and the coordinator goes on.
+    #[arg(long, default_value_t = 256, value_name = "MIB",
+          value_parser = clap::value_parser!(u64).range(1..=4095))]
+    max_message_mib: u64,
     /// Never offer shared memory to workers on this host.
     #[arg(long)]
     no_shm: bool,
@@ -135,11 +140,11 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         heartbeat: Duration::from_millis(a.heartbeat_ms.max(10)),
         lease: Duration::from_millis(a.lease_ms.max(50)),
         worker_wait: Duration::from_secs_f64(a.worker_wait.max(0.0)),
+        max_message_bytes: (a.max_message_mib as usize) << 20,
         shm: !a.no_shm,
         shm_prefix: a.shm_prefix,
         cluster: a.cluster,
         zenoh_listen: a.zenoh,
-        ..CoordinatorOptions::default()
     };
     match runtime().block_on(plahx_coordinator::serve(options, stop_signal())) {
         Ok(()) => Exit::Success,

@@ -706,10 +706,11 @@ fn zenoh_watch_follows_a_run_and_workers_hold_tokens() {
 /// A worker that lies to the coordinator: its first answer is a report for a job it does not
 /// run and a report whose plan fails validation, its second a malformed report. The
 /// coordinator rejects each (never archives the plan), drops the liar, moves its islands to
-/// the honest worker, stays up, and the job still ends with a valid plan.
+/// the honest worker, stays up, and the job still ends with a valid plan. Then a task over
+/// the coordinator's message limit is refused as an input error, and the coordinator goes on.
 #[test]
 fn a_lying_worker_is_rejected_and_the_job_still_succeeds() {
-    let c = TestCluster::start(1, "grpc", None);
+    let c = TestCluster::start_with(1, "grpc", None, &["--max-message-mib", "1"]);
     let url = c.url.clone();
     let rogue = std::thread::spawn(move || rogue_worker(&url));
     c.wait_workers(2);
@@ -742,6 +743,20 @@ fn a_lying_worker_is_rejected_and_the_job_still_succeeds() {
     assert_eq!(
         report["cluster"]["workers_lost"],
         serde_json::json!(["rogue"])
+    );
+    // A task over the message limit (1 MiB here) is refused, as an input error.
+    let padding = format!(";{}\n", "x".repeat(100));
+    let big = write(
+        c.dir.path(),
+        "big.pddl",
+        &format!("{}{}", padding.repeat(12_000), common::gripper_problem(6)),
+    );
+    let refused = c.plahx(&plan_args(&d, &big, &["--cluster", &c.url]));
+    assert_eq!(code(&refused), 2, "{}", stderr(&refused));
+    assert!(
+        stderr(&refused).contains("too large"),
+        "{}",
+        stderr(&refused)
     );
     // Still serving: a status call answers, with the honest worker attached.
     let status = c.plahx(&["status", &c.url, "--json"]);
