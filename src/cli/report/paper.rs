@@ -120,7 +120,8 @@ fn table_4(rows: &[PlannerRow]) -> String {
             .map(|p| {
                 rows.iter()
                     .find(|r| r.group == g && r.planner == *p)
-                    .map_or("".into(), |r| cell(&r.cpu_seconds, 3))
+                    // Paper-size tasks take well under a millisecond.
+                    .map_or("".into(), |r| cell(&r.cpu_seconds, 4))
             })
             .collect();
         let paper = published(g).map_or("".into(), |p| format!("{:.2}", p.plahx_cpu_seconds));
@@ -175,7 +176,7 @@ mod tests {
             "{md}"
         );
         assert!(
-            md.contains("| paper/hanoi | 0.002 | 0.004 | 11.50 |"),
+            md.contains("| paper/hanoi | 0.0020 | 0.0040 | 11.50 |"),
             "{md}"
         );
     }
