@@ -224,6 +224,41 @@ impl Run {
     }
 }
 
+/// One instance's row of a bench table: every planner's run, in the bench's planner order.
+#[derive(Serialize, Debug)]
+pub struct Row {
+    pub group: String,
+    pub instance: String,
+    pub runs: Vec<Run>,
+}
+
+/// The rows of `keys` with the runs of `planners` found in `lines`, each also printed as a
+/// JSON line when `json`.
+pub fn rows(
+    keys: Vec<(String, String)>,
+    planners: &[&str],
+    lines: &[ResultLine],
+    json: bool,
+) -> Vec<Row> {
+    let rows: Vec<Row> = keys
+        .into_iter()
+        .map(|(group, instance)| Row {
+            runs: planners
+                .iter()
+                .map(|p| Run::find(lines, &group, &instance, p))
+                .collect(),
+            group,
+            instance,
+        })
+        .collect();
+    if json {
+        for row in &rows {
+            println!("{}", serde_json::to_string(row).expect("rows serialise"));
+        }
+    }
+    rows
+}
+
 /// The (group, instance) keys of a bench's problem sets, in their order (each set is one
 /// instance, named by its file stem as the sweep names it).
 pub fn instance_keys(sets: &[ProblemSet]) -> Vec<(String, String)> {

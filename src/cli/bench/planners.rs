@@ -10,7 +10,7 @@
 //! Ratios are per domain: the sum of a planner's times over the instances both it and
 //! lama-first solved, divided by lama-first's sum.
 
-use super::baselines::{ipc_problem_sets, run_bench_spec, shared_dir, Run};
+use super::baselines::{ipc_problem_sets, rows, run_bench_spec, shared_dir, Row, Run};
 use crate::cli::sweep::spec::{GenerateSet, Spec};
 use crate::cli::Exit;
 use clap::Args;
@@ -55,13 +55,6 @@ pub struct PlannersArgs {
     /// Fast Downward's driver [default: as `plahx sweep` finds it].
     #[arg(long, value_name = "PATH")]
     fast_downward: Option<PathBuf>,
-}
-
-#[derive(Serialize, Debug)]
-struct Row {
-    group: String,
-    instance: String,
-    runs: Vec<Run>,
 }
 
 #[derive(Serialize, Debug)]
@@ -149,22 +142,7 @@ pub fn run(a: PlannersArgs) -> Exit {
             keys.push(k);
         }
     }
-    let rows: Vec<Row> = keys
-        .into_iter()
-        .map(|(group, instance)| Row {
-            runs: PLANNERS
-                .iter()
-                .map(|p| Run::find(&lines, &group, &instance, p))
-                .collect(),
-            group,
-            instance,
-        })
-        .collect();
-    if a.json {
-        for row in &rows {
-            println!("{}", serde_json::to_string(row).expect("rows serialise"));
-        }
-    }
+    let rows = rows(keys, &PLANNERS, &lines, a.json);
     let summaries = summarise(&rows);
     if a.json {
         for s in &summaries {

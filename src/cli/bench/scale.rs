@@ -16,7 +16,9 @@
 //! population size, with islands of 20 members (N_pop / 20 islands, at least one), and prints
 //! success, seconds to the first plan, the best cost and the source per N_pop.
 
-use super::baselines::{instance_keys, ipc_problem_sets, median, run_bench_spec, shared_dir, Run};
+use super::baselines::{
+    instance_keys, ipc_problem_sets, median, rows, run_bench_spec, shared_dir, Row, Run,
+};
 use crate::cli::sweep::spec::{ProblemSet, Spec};
 use crate::cli::Exit;
 use clap::Args;
@@ -70,13 +72,6 @@ pub struct ScaleArgs {
     /// One JSON object per instance, then one per domain summary.
     #[arg(long)]
     json: bool,
-}
-
-#[derive(Serialize, Debug)]
-struct Row {
-    group: String,
-    instance: String,
-    runs: Vec<Run>,
 }
 
 #[derive(Serialize, Debug)]
@@ -180,22 +175,7 @@ fn compare(a: &ScaleArgs, sets: Vec<ProblemSet>, config: &PlahxConfig) -> Exit {
         Ok(l) => l,
         Err(exit) => return exit,
     };
-    let rows: Vec<Row> = keys
-        .into_iter()
-        .map(|(group, instance)| Row {
-            runs: PLANNERS
-                .iter()
-                .map(|p| Run::find(&lines, &group, &instance, p))
-                .collect(),
-            group,
-            instance,
-        })
-        .collect();
-    if a.json {
-        for row in &rows {
-            println!("{}", serde_json::to_string(row).expect("rows serialise"));
-        }
-    }
+    let rows = rows(keys, &PLANNERS, &lines, a.json);
     let groups = super::groups_in_order(rows.iter().map(|r| r.group.as_str()));
     let mut summaries: Vec<Summary> = groups
         .iter()
