@@ -12,12 +12,15 @@ command -v slurmctld >/dev/null && command -v munged >/dev/null || { echo "SKIPP
 [ "$(id -u)" = 0 ] || { echo "SKIPPED: starting slurmctld/slurmd needs root"; exit 3; }
 HOST="$(hostname)"
 WORK="$(mktemp -d)"
-trap 'scancel --user=root >/dev/null 2>&1 || true; [ -n "${CTLD:-}" ] && kill $CTLD $SLURMD 2>/dev/null; rm -rf "$WORK"' EXIT
+# Stops what this script started (and only that): the Slurm daemons, and munged if it was not
+# running before.
+trap 'scancel --user=root >/dev/null 2>&1 || true; [ -n "${CTLD:-}" ] && kill $CTLD $SLURMD 2>/dev/null; { [ -n "${STARTED_MUNGED:-}" ] && pkill -x -u munge munged; } || true; rm -rf "$WORK"' EXIT
 
 if ! munge -n >/dev/null 2>&1; then
   [ -s /etc/munge/munge.key ] || mungekey -c -k /etc/munge/munge.key
   mkdir -p /run/munge && chown -R munge:munge /etc/munge /run/munge /var/lib/munge /var/log/munge
   runuser -u munge -- /usr/sbin/munged
+  STARTED_MUNGED=1
 fi
 if ! sinfo >/dev/null 2>&1; then
   mkdir -p /var/spool/slurmctld /var/spool/slurmd
