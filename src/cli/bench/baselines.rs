@@ -8,7 +8,6 @@ use crate::cli::sweep::{run_spec, Options, SweepError, Target};
 use crate::cli::Exit;
 use plahx_core::pddl::SourceFile;
 use plahx_core::planner::Status;
-use plahx_core::search::LimitKind;
 use plahx_worker::fast_downward;
 pub use plahx_worker::fast_downward::FastDownward;
 use serde::Serialize;
@@ -282,7 +281,8 @@ pub fn fast_downward(arg: &Option<PathBuf>) -> Result<FastDownward, String> {
 /// One Fast Downward run of a bench, its plan checked by our validator.
 #[derive(Clone, Debug, Default)]
 pub struct FdResult {
-    /// `solved`, `unsolvable`, `no plan`, `time limit`, `memory limit`, or `error`.
+    /// As `plan --json` names it (`solved`, `unsolvable`, `no_plan`, `limit`, …), or `error`
+    /// when Fast Downward could not run.
     pub status: String,
     pub length: Option<u64>,
     pub expanded: Option<u64>,
@@ -325,17 +325,13 @@ pub fn run_fd(
         }
     };
     let had_plan = matches!(outcome.ending, fast_downward::Ending::Plan(_));
-    let status = match report.status {
-        Status::Solved => "solved",
-        Status::Unsolvable => "unsolvable",
-        Status::NoPlan => "no plan",
-        Status::Limit if report.limit == Some(LimitKind::Memory) => "memory limit",
-        Status::Limit => "time limit",
-        _ => "error",
-    };
     let solved = report.status == Status::Solved;
     FdResult {
-        status: status.into(),
+        // The names `plan --json` and the sweep's result lines use.
+        status: serde_json::to_value(report.status)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_else(|| "error".into()),
         length: solved.then_some(report.length as u64),
         expanded: Some(report.expanded),
         valid: had_plan.then_some(solved),

@@ -5,7 +5,8 @@
 //! per domain. The paper's numbers come from its machine and its LLM-produced tasks, so the
 //! comparison is of shape (which domain is large, which planner is slow), not of values.
 
-use super::stats::{Interval, PlannerRow};
+use super::opt_ci;
+use super::stats::PlannerRow;
 use std::fmt::Write as _;
 
 /// One of the paper's four domains: its name in a generated group (`paper/NAME`), and its
@@ -49,10 +50,6 @@ fn published(group: &str) -> Option<&'static Published> {
     PUBLISHED.iter().find(|p| p.domain == name)
 }
 
-fn cell(i: &Option<Interval>, digits: usize) -> String {
-    i.as_ref().map_or("–".into(), |i| super::ci(i, digits))
-}
-
 /// Both tables as markdown; empty when no row has the numbers (no plahx jobs, no CPU times).
 pub fn section(rows: &[PlannerRow]) -> String {
     let mut md = String::new();
@@ -86,8 +83,8 @@ fn table_3(rows: &[PlannerRow]) -> String {
             md,
             "| {} | {} | {} | {} | {} |",
             r.group,
-            cell(&r.actions, 1),
-            cell(&r.effective_space, 2),
+            opt_ci(&r.actions, 1),
+            opt_ci(&r.effective_space, 2),
             paper.map_or("".into(), |p| format!("{:.2}", p.actions)),
             paper.map_or("".into(), |p| format!("{:.2}", p.effective_space)),
         );
@@ -121,7 +118,7 @@ fn table_4(rows: &[PlannerRow]) -> String {
                 rows.iter()
                     .find(|r| r.group == g && r.planner == *p)
                     // Paper-size tasks take well under a millisecond.
-                    .map_or("".into(), |r| cell(&r.cpu_seconds, 4))
+                    .map_or("".into(), |r| opt_ci(&r.cpu_seconds, 4))
             })
             .collect();
         let paper = published(g).map_or("".into(), |p| format!("{:.2}", p.plahx_cpu_seconds));
@@ -134,6 +131,7 @@ fn table_4(rows: &[PlannerRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::report::stats::Interval;
 
     fn row(group: &str, planner: &str, cpu: f64, actions: Option<f64>) -> PlannerRow {
         let point = |v: f64| Interval {
