@@ -29,6 +29,9 @@ pub struct CoordinatorOptions {
     /// The iceoryx2 prefix of this cluster's shared-memory resources (default: derived
     /// from the process id and start time).
     pub shm_prefix: Option<String>,
+    /// How long shared-memory receivers (the coordinator's and, through the offer, the
+    /// workers') poll before they sleep.
+    pub shm_spin: Duration,
     /// A name for this cluster (zenoh keys, logs).
     pub cluster: String,
     /// Serve zenoh membership and events on this address (a router; port 0: any free
@@ -49,6 +52,7 @@ impl Default for CoordinatorOptions {
             max_message_bytes: 256 << 20,
             shm: true,
             shm_prefix: None,
+            shm_spin: plahx_proto::shm::DEFAULT_SPIN,
             cluster: "plahx".into(),
             zenoh_listen: None,
         }

@@ -20,9 +20,6 @@ use plahx_proto::v1;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// How long the receive thread takes to notice that its link was closed.
-const RECEIVE_POLL: Duration = Duration::from_millis(50);
-
 /// The sending half of a worker's link (see the module comment).
 pub struct ShmOut {
     sender: Mutex<ShmSender>,
@@ -46,12 +43,12 @@ pub fn config(options: &crate::CoordinatorOptions) -> Result<Option<ShmConfig>, 
     if !options.shm {
         return Ok(None);
     }
-    match &options.shm_prefix {
-        Some(prefix) => ShmConfig::new(prefix)
-            .map(Some)
-            .map_err(|e| format!("--shm-prefix: {e}")),
-        None => Ok(Some(ShmConfig::unique("coord"))),
-    }
+    let mut config = match &options.shm_prefix {
+        Some(prefix) => ShmConfig::new(prefix).map_err(|e| format!("--shm-prefix: {e}"))?,
+        None => ShmConfig::unique("coord"),
+    };
+    config.spin_before_wait = options.shm_spin;
+    Ok(Some(config))
 }
 
 /// The offer for a worker's `JoinReply`: where its link lives.
@@ -61,6 +58,7 @@ pub fn offer(config: &ShmConfig, cluster: &str, worker: &str) -> v1::ShmOffer {
         to_worker: format!("plahx/{cluster}/{worker}/to-worker"),
         to_coordinator: format!("plahx/{cluster}/{worker}/to-coordinator"),
         max_message_bytes: config.max_frame_len as u64,
+        spin_before_wait_us: config.spin_before_wait.as_micros() as u64,
     }
 }
 
@@ -74,7 +72,7 @@ pub fn open(shared: &Arc<Shared>, worker: &str) -> Result<Arc<ShmOut>, String> {
     let link = ShmLink::open(config, &id, Side::Coordinator).map_err(|e| e.to_string())?;
     let (sender, receiver) = link.split();
     let (stop_tx, mut stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let mut frames = receiver.into_async(RECEIVE_POLL);
+    let mut frames = receiver.into_async().map_err(|e| e.to_string())?;
     let shared = shared.clone();
     let worker = worker.to_string();
     tokio::spawn(async move {
@@ -91,8 +89,7 @@ pub fn open(shared: &Arc<Shared>, worker: &str) -> Result<Arc<ShmOut>, String> {
                 },
             }
         }
-        // Dropping `frames` joins the receive thread, so its iceoryx2 ports are gone before
-        // a shutdown removes the prefix.
+        // Dropping `frames` closes its iceoryx2 ports before a shutdown removes the prefix.
         drop(frames);
     });
     Ok(Arc::new(ShmOut {

@@ -50,6 +50,11 @@ pub struct CoordinatorArgs {
     /// iceoryx2 prefix of this cluster's shared-memory resources (one per cluster).
     #[arg(long, value_name = "PREFIX")]
     shm_prefix: Option<String>,
+    /// How long a shared-memory receiver (here and on the workers) polls for the next frame
+    /// before it sleeps (µs; 0: sleep at once). An answer within it skips a wake-up.
+    #[arg(long, default_value_t = plahx_proto::shm::DEFAULT_SPIN.as_micros() as u64,
+          value_name = "US", value_parser = clap::value_parser!(u64).range(0..=100_000))]
+    shm_spin_us: u64,
     /// A name for this cluster (zenoh keys, logs).
     #[arg(long, default_value = "plahx", value_name = "NAME")]
     cluster: String,
@@ -143,6 +148,7 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         max_message_bytes: (a.max_message_mib as usize) << 20,
         shm: !a.no_shm,
         shm_prefix: a.shm_prefix,
+        shm_spin: Duration::from_micros(a.shm_spin_us),
         cluster: a.cluster,
         zenoh_listen: a.zenoh,
     };

@@ -12,9 +12,6 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-/// How long the receive thread takes to notice that the session ended.
-const RECEIVE_POLL: Duration = Duration::from_millis(50);
-
 /// An open link: the sending half (shared by the job threads) and the inbound frames.
 pub struct WorkerLink {
     pub sender: Arc<Mutex<ShmSender>>,
@@ -27,12 +24,15 @@ pub fn open(offer: &v1::ShmOffer, cluster: &str, worker: &str) -> Result<WorkerL
     if offer.max_message_bytes > 0 {
         config.max_frame_len = offer.max_message_bytes as usize;
     }
+    // The coordinator decides for its cluster; one that predates the field sends 0, which
+    // was the behaviour then.
+    config.spin_before_wait = Duration::from_micros(offer.spin_before_wait_us);
     let id = LinkId::new(cluster, worker).map_err(|e| e.to_string())?;
     let link = ShmLink::open(&config, &id, Side::Worker).map_err(|e| e.to_string())?;
     let (sender, receiver) = link.split();
     Ok(WorkerLink {
         sender: Arc::new(Mutex::new(sender)),
-        frames: receiver.into_async(RECEIVE_POLL),
+        frames: receiver.into_async().map_err(|e| e.to_string())?,
     })
 }
 

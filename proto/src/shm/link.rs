@@ -13,6 +13,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -50,7 +51,8 @@ pub struct ShmSender {
     _node: Arc<NodeHandle>,
 }
 
-/// The receiving half of a link. [`ShmReceiver::recv_timeout`] blocks on the event listener.
+/// The receiving half of a link. [`ShmReceiver::recv_timeout`] blocks on the event listener;
+/// [`ShmReceiver::into_async`] makes it awaitable.
 pub struct ShmReceiver {
     subscriber: Subscriber<Ipc, [u8], FrameHeader>,
     listener: Listener<Ipc>,
@@ -301,24 +303,8 @@ impl ShmReceiver {
         let start = Instant::now();
         let deadline = start + timeout;
         let spin_until = start + self.spin_before_wait.min(timeout);
-        let mut read = Some(read);
         loop {
-            if let Some(sample) = self
-                .subscriber
-                .receive()
-                .map_err(|e| ShmError::iceoryx("receive frame", e))?
-            {
-                let sequence = sample.user_header().sequence;
-                if sequence != self.expected_sequence {
-                    let expected = self.expected_sequence;
-                    self.expected_sequence = sequence + 1;
-                    return Err(ShmError::FramesLost {
-                        expected,
-                        received: sequence,
-                    });
-                }
-                self.expected_sequence += 1;
-                let read = read.take().expect("read is used once");
+            if let Some(sample) = self.next_sample()? {
                 // Wake-ups of frames taken while spinning are consumed by later waits,
                 // which then find nothing and wait again.
                 return Ok(Some(read(sample.payload())));
@@ -332,74 +318,116 @@ impl ShmReceiver {
                 continue;
             }
             // Notifications that arrived since the last wait are counted, so a frame sent
-            // between `receive` above and this wait wakes us at once.
+            // between `next_sample` above and this wait wakes us at once.
             self.listener
                 .timed_wait(|_| {}, deadline - now)
                 .map_err(|e| ShmError::iceoryx("wait for wake-up", e))?;
         }
     }
 
-    /// Moves the receiver onto a thread of its own that forwards frames to async code.
-    /// `poll` bounds how long the thread takes to notice that the [`AsyncShmReceiver`] was
-    /// dropped.
-    pub fn into_async(self, poll: Duration) -> AsyncShmReceiver {
-        let (tx, rx) = tokio::sync::mpsc::channel(64);
-        let thread = std::thread::Builder::new()
-            .name("plahx-shm-recv".into())
-            .spawn(move || forward_frames(self, tx, poll))
-            .expect("spawn the shared-memory receive thread");
-        AsyncShmReceiver {
-            frames: rx,
-            thread: Some(thread),
+    /// The next queued frame without waiting, its sequence number checked.
+    fn next_sample(&mut self) -> Result<Option<Sample<Ipc, [u8], FrameHeader>>, ShmError> {
+        let Some(sample) = self
+            .subscriber
+            .receive()
+            .map_err(|e| ShmError::iceoryx("receive frame", e))?
+        else {
+            return Ok(None);
+        };
+        let sequence = sample.user_header().sequence;
+        if sequence != self.expected_sequence {
+            let expected = self.expected_sequence;
+            self.expected_sequence = sequence + 1;
+            return Err(ShmError::FramesLost {
+                expected,
+                received: sequence,
+            });
         }
+        self.expected_sequence += 1;
+        Ok(Some(sample))
+    }
+
+    /// The receiver for async code: the listener's socket joins the tokio reactor of the
+    /// current runtime, so a task waiting for a frame sleeps in the reactor and the peer's
+    /// notification wakes it directly. Fails outside a tokio runtime.
+    pub fn into_async(self) -> Result<AsyncShmReceiver, ShmError> {
+        if let Err(e) = tokio::runtime::Handle::try_current() {
+            return Err(ShmError::iceoryx("register the listener with tokio", e));
+        }
+        // SAFETY: the descriptor is the listener's, open as long as the listener lives, and
+        // the receiver owning it outlives the `AsyncFd`: `AsyncShmReceiver` drops `readable`
+        // before `receiver`.
+        let readable = unsafe {
+            let fd = ListenerFd(self.listener.file_descriptor().native_handle());
+            tokio::io::unix::AsyncFd::register_with_interest(fd, tokio::io::Interest::READABLE)
+        }
+        .map_err(|e| ShmError::iceoryx("register the listener with tokio", e))?;
+        Ok(AsyncShmReceiver {
+            readable,
+            receiver: self,
+            failed: false,
+        })
     }
 }
 
-fn forward_frames(
-    mut receiver: ShmReceiver,
-    tx: tokio::sync::mpsc::Sender<Result<Vec<u8>, ShmError>>,
-    poll: Duration,
-) {
-    while !tx.is_closed() {
-        match receiver.recv_timeout(poll) {
-            Ok(None) => {}
-            Ok(Some(frame)) => {
-                if tx.blocking_send(Ok(frame)).is_err() {
-                    return;
-                }
-            }
-            Err(e) => {
-                let fatal = !matches!(e, ShmError::FramesLost { .. });
-                if tx.blocking_send(Err(e)).is_err() || fatal {
-                    return;
-                }
-            }
-        }
+/// The raw descriptor of a listener's socket, borrowed (never closed here).
+#[derive(Debug)]
+struct ListenerFd(std::os::fd::RawFd);
+
+impl std::os::fd::AsRawFd for ListenerFd {
+    fn as_raw_fd(&self) -> std::os::fd::RawFd {
+        self.0
     }
 }
 
-/// Frames of a [`ShmReceiver`] for async code; a thread owns the iceoryx2 ports.
+/// Frames of a [`ShmReceiver`] for async code ([`ShmReceiver::into_async`]).
 pub struct AsyncShmReceiver {
-    frames: tokio::sync::mpsc::Receiver<Result<Vec<u8>, ShmError>>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    // Declared first, so dropped first: deregistered while the descriptor is still open.
+    readable: tokio::io::unix::AsyncFd<ListenerFd>,
+    receiver: ShmReceiver,
+    /// An iceoryx2 error other than lost frames was delivered: the link is unusable.
+    failed: bool,
 }
 
 impl AsyncShmReceiver {
-    /// The next frame; `None` once the receive thread stopped after an iceoryx2 error (which
-    /// was delivered first).
+    /// The next frame, in order. A gap is [`ShmError::FramesLost`], after which frames go
+    /// on; any other error is delivered once, and `None` follows for good. Cancel-safe: a
+    /// `select!` branch that loses takes no frame with it.
     pub async fn recv(&mut self) -> Option<Result<Vec<u8>, ShmError>> {
-        self.frames.recv().await
+        if self.failed {
+            return None;
+        }
+        let received = self.next_frame().await;
+        if let Err(e) = &received {
+            self.failed = !matches!(e, ShmError::FramesLost { .. });
+        }
+        Some(received)
     }
-}
 
-impl Drop for AsyncShmReceiver {
-    fn drop(&mut self) {
-        // Closing the channel stops the thread within one poll period; joining makes sure
-        // its ports are gone before the caller removes the prefix's files.
-        self.frames.close();
-        while self.frames.try_recv().is_ok() {}
-        if let Some(thread) = self.thread.take() {
-            let _ = thread.join();
+    async fn next_frame(&mut self) -> Result<Vec<u8>, ShmError> {
+        let spin_until = Instant::now() + self.receiver.spin_before_wait;
+        loop {
+            if let Some(sample) = self.receiver.next_sample()? {
+                return Ok(sample.payload().to_vec());
+            }
+            if Instant::now() < spin_until {
+                // Polling, as the blocking receiver does, but letting the runtime's other
+                // tasks run in between.
+                tokio::task::yield_now().await;
+                continue;
+            }
+            let mut ready = self
+                .readable
+                .readable()
+                .await
+                .map_err(|e| ShmError::iceoryx("wait for wake-up", e))?;
+            // Drain the notifications, then forget the readiness; one that arrives after the
+            // drain marks the descriptor ready again (tokio compares readiness ticks).
+            self.receiver
+                .listener
+                .try_wait(|_| {})
+                .map_err(|e| ShmError::iceoryx("take wake-ups", e))?;
+            ready.clear_ready();
         }
     }
 }
@@ -511,8 +539,16 @@ mod tests {
     }
 
     #[test]
-    fn the_async_receiver_forwards_frames_from_another_thread() {
-        let config = ShmConfig::unique("async");
+    fn the_async_receiver_gets_frames_sent_from_another_thread() {
+        // Polling first (the default) and sleeping at once take different paths in `recv`.
+        for spin in [crate::shm::DEFAULT_SPIN, Duration::ZERO] {
+            async_receiver_forwards_frames(spin);
+        }
+    }
+
+    fn async_receiver_forwards_frames(spin: Duration) {
+        let mut config = ShmConfig::unique("async");
+        config.spin_before_wait = spin;
         let (coordinator, worker) = pair(&config);
         let (mut to_worker, from_worker) = coordinator.split();
         let (worker_tx, worker_rx) = worker.split();
@@ -521,11 +557,19 @@ mod tests {
             .build()
             .unwrap();
         runtime.block_on(async move {
-            let mut frames = worker_rx.into_async(Duration::from_millis(20));
+            let mut frames = worker_rx.into_async().unwrap();
             for i in 0..10u8 {
                 to_worker.send(&[i; 3]).unwrap();
                 assert_eq!(frames.recv().await.unwrap().unwrap(), vec![i; 3]);
             }
+            // A frame that comes long after any spin: the task must sleep and be woken.
+            let late = std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(30));
+                to_worker.send(b"late").unwrap();
+                to_worker
+            });
+            assert_eq!(frames.recv().await.unwrap().unwrap(), b"late");
+            drop(late.join().unwrap());
         });
         drop((from_worker, worker_tx));
         remove_prefix(&config).unwrap();

@@ -23,9 +23,10 @@
 //!
 //! Threads: the ports are created with iceoryx2's `ipc_threadsafe` service type, so a
 //! [`ShmSender`] and a [`ShmReceiver`] are `Send` and may live on different threads. Sending
-//! never blocks (it is safe inside async code); receiving blocks in the listener, so async code
-//! uses [`ShmReceiver::into_async`], a thread that owns the receiver and forwards frames over a
-//! tokio channel (`plahx bench cluster` measures what that hop costs).
+//! never blocks (it is safe inside async code); receiving blocks in the listener, and async code
+//! awaits [`AsyncShmReceiver::recv`] instead ([`ShmReceiver::into_async`]), which registers the
+//! listener's socket with the tokio reactor: no thread in between, so one wake-up per frame.
+//! Both kinds of receiver poll for [`ShmConfig::spin_before_wait`] before they sleep.
 
 mod cleanup;
 mod link;
@@ -109,18 +110,25 @@ pub struct ShmConfig {
     pub initial_frame_len: usize,
     /// Frames a receiver may have queued before sends fail with [`ShmError::NotDelivered`].
     pub queue_depth: usize,
-    /// How long a receiver polls shared memory before it sleeps in the listener. Zero (the
-    /// default) sleeps at once and costs no CPU; a few tens of µs save the two wake-ups of a
-    /// round trip when the peer answers quickly, at the price of a busy core meanwhile.
+    /// How long a receiver polls shared memory before it sleeps in the listener
+    /// ([`DEFAULT_SPIN`]). An answer that comes within it skips the wake-up of a sleeping
+    /// thread, which is most of a round trip; a wait that outlasts it costs this much CPU
+    /// once. Zero sleeps at once.
     pub spin_before_wait: Duration,
 }
+
+/// The receivers' default [`ShmConfig::spin_before_wait`]: long enough for a peer that
+/// answers at once (a 64 KiB echo takes ≈ 17 µs here), short enough that a receive thread
+/// waiting for a generation's report (hundreds of ms) spends ≤ 0.1 % of a core on it.
+pub const DEFAULT_SPIN: Duration = Duration::from_micros(50);
 
 /// Longest prefix accepted: it leaves room for iceoryx2's own names in a 255-byte file name.
 const MAX_PREFIX_LEN: usize = 64;
 
 impl ShmConfig {
     /// A config with `prefix` (letters, digits, `_`, `-`, `.`; at most 64 bytes) and default
-    /// limits: 16 MiB frames at most, 64 KiB initial segments, 64 queued frames.
+    /// limits: 16 MiB frames at most, 64 KiB initial segments, 64 queued frames, receivers
+    /// that poll for [`DEFAULT_SPIN`] before they sleep.
     pub fn new(prefix: &str) -> Result<Self, ShmError> {
         let bad = |reason| ShmError::InvalidPrefix {
             prefix: prefix.to_string(),
@@ -146,7 +154,7 @@ impl ShmConfig {
             max_frame_len: 16 << 20,
             initial_frame_len: 64 << 10,
             queue_depth: 64,
-            spin_before_wait: Duration::ZERO,
+            spin_before_wait: DEFAULT_SPIN,
         })
     }
 

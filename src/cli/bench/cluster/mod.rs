@@ -43,8 +43,9 @@ pub struct ClusterArgs {
     /// Frame sizes in bytes.
     #[arg(long, value_delimiter = ',', default_value = "64,65536")]
     sizes: Vec<usize>,
-    /// Extra shm rows where both ends poll this long before sleeping (0: no such rows).
-    #[arg(long, default_value_t = 50)]
+    /// How long the shm rows' receivers poll before they sleep, in µs [default: the daemons'
+    /// `--shm-spin-us`]; `shm-nospin` rows, which sleep at once, come beside them unless 0.
+    #[arg(long, default_value_t = plahx_proto::shm::DEFAULT_SPIN.as_micros() as u64)]
     spin_us: u64,
     /// SIGKILL and SIGSTOP trials of the liveliness section.
     #[arg(long, default_value_t = 5)]

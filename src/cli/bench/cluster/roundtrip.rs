@@ -1,11 +1,12 @@
 //! The `roundtrip` section: one frame to a `plahx transport-peer` child and back, timed on the
 //! parent's monotonic clock, for each transport and frame size.
 //!
-//! Transports: `shm` (iceoryx2, the receiving thread blocks in the listener), `shm+tokio`
-//! (the same link, received through the tokio bridge the async daemons use), `shm+spin`
-//! (both ends poll for `--spin-us` before sleeping, which saves the wake-ups), `grpc` (a tonic
-//! bidirectional stream on loopback, current-thread runtimes on both ends) and `tcp` (a plain
-//! socket with length-prefixed frames: the kernel's floor, the baseline of the ratio column).
+//! Transports: `shm` (iceoryx2 as the daemons configure it: a receiver polls for `--spin-us`,
+//! then sleeps in the listener), `shm+tokio` (the same link, awaited in a tokio task as the
+//! async daemons receive it), `shm-nospin` (receivers sleep at once, so every frame pays a
+//! wake-up: the floor without polling), `grpc` (a tonic bidirectional stream on loopback,
+//! current-thread runtimes on both ends) and `tcp` (a plain socket with length-prefixed
+//! frames: the kernel's floor, the baseline of the ratio column).
 
 use super::{ClusterArgs, Percentiles};
 use crate::cli::peer::Peer;
@@ -59,12 +60,13 @@ struct Targets {
 pub fn measure(args: &ClusterArgs) -> Result<RoundTrips, String> {
     let mut rows = Vec::new();
     let mut idle = Vec::new();
-    let (shm, waiting) = measure_shm(args, Duration::ZERO)?;
+    let spin = Duration::from_micros(args.spin_us);
+    let (shm, waiting) = measure_shm(args, spin, ShmRows::Daemons)?;
     rows.extend(shm);
     idle.push(waiting);
-    if args.spin_us > 0 {
-        let (spin, waiting) = measure_shm(args, Duration::from_micros(args.spin_us))?;
-        rows.extend(spin);
+    if !spin.is_zero() {
+        let (sleeping, waiting) = measure_shm(args, Duration::ZERO, ShmRows::NoSpin)?;
+        rows.extend(sleeping);
         idle.push(waiting);
     }
     rows.extend(measure_grpc(args)?);
@@ -141,9 +143,31 @@ fn idle_cpu(transport: &'static str, pid: i32) -> Result<IdleCpu, String> {
     })
 }
 
-/// Without `spin`: the `shm` and `shm+tokio` rows; with it, the `shm+spin` rows. Also the
-/// peer's CPU while it waits.
-fn measure_shm(args: &ClusterArgs, spin: Duration) -> Result<(Vec<Row>, IdleCpu), String> {
+/// Which shared-memory rows one peer is measured for.
+#[derive(Clone, Copy, PartialEq)]
+enum ShmRows {
+    /// `shm` and `shm+tokio`: the daemons' receivers.
+    Daemons,
+    /// `shm-nospin`: the link alone, receivers that sleep at once.
+    NoSpin,
+}
+
+impl ShmRows {
+    fn name(self) -> &'static str {
+        match self {
+            ShmRows::Daemons => "shm",
+            ShmRows::NoSpin => "shm-nospin",
+        }
+    }
+}
+
+/// The `rows` with both ends polling for `spin` before they sleep, and the peer's CPU while
+/// it waits.
+fn measure_shm(
+    args: &ClusterArgs,
+    spin: Duration,
+    rows_of: ShmRows,
+) -> Result<(Vec<Row>, IdleCpu), String> {
     let mut config = ShmConfig::unique("bench");
     config.spin_before_wait = spin;
     let spin_us = spin.as_micros().to_string();
@@ -167,15 +191,18 @@ fn measure_shm(args: &ClusterArgs, spin: Duration) -> Result<(Vec<Row>, IdleCpu)
     for &size in &args.sizes {
         let frame = vec![0xA5u8; size];
         let micros = time_loop(args, || shm_round_trip(&mut sender, &mut receiver, &frame))?;
-        rows.push(row(
-            if spin.is_zero() { "shm" } else { "shm+spin" },
-            size,
-            micros,
-        ));
+        rows.push(row(rows_of.name(), size, micros));
     }
     let runtime = current_thread_runtime()?;
-    let mut frames = receiver.into_async(Duration::from_millis(50));
-    let sizes: &[usize] = if spin.is_zero() { &args.sizes } else { &[] };
+    let mut frames = {
+        let _inside = runtime.enter();
+        receiver.into_async().map_err(|e| e.to_string())?
+    };
+    let sizes: &[usize] = if rows_of == ShmRows::Daemons {
+        &args.sizes
+    } else {
+        &[]
+    };
     for &size in sizes {
         let frame = vec![0xA5u8; size];
         let micros = time_loop(args, || {
@@ -186,13 +213,13 @@ fn measure_shm(args: &ClusterArgs, spin: Duration) -> Result<(Vec<Row>, IdleCpu)
                 Ok(Some(Ok(echo))) if echo.len() == frame.len() => Ok(()),
                 Ok(Some(Ok(echo))) => Err(format!("echo of {} bytes, sent {}", echo.len(), size)),
                 Ok(Some(Err(e))) => Err(e.to_string()),
-                Ok(None) => Err("the shm receive thread stopped".into()),
+                Ok(None) => Err("the shm link failed".into()),
                 Err(_) => Err(format!("no echo within {STUCK:?}")),
             }
         })?;
         rows.push(row("shm+tokio", size, micros));
     }
-    let idle = idle_cpu(if spin.is_zero() { "shm" } else { "shm+spin" }, peer.pid())?;
+    let idle = idle_cpu(rows_of.name(), peer.pid())?;
     sender.send(&[]).map_err(|e| e.to_string())?; // asks the peer to stop
     if !peer.wait_timeout(STUCK).is_some_and(|s| s.success()) {
         return Err("the shm peer did not stop cleanly".into());
