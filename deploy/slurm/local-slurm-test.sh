@@ -58,6 +58,9 @@ seed = 3
 population = [4, 8]
 SPEC
 cd "$WORK"
+# A coordinator started without --shm-prefix names its files plahx_coord_*; other tests
+# running beside this one use prefixes of their own.
+ls /dev/shm | grep '^plahx_coord_' | sort > shm.before || true
 for round in 1 2; do
   PATH="$BIN:$PATH" sbatch --wait --nodes=1 --output="$WORK/round$round.log" "$HERE/sweep.sbatch" spec.toml out >/dev/null
 done
@@ -65,4 +68,11 @@ jobs=$(grep -c '"status":"solved"' out/results.jsonl)
 grep -q "0 finished before" round1.log
 grep -q "6 finished before, 0 to run" round2.log
 [ "$jobs" = 6 ] || { echo "expected 6 solved jobs, got $jobs"; cat round1.log; exit 1; }
+# sbatch --wait may return while the last step's processes finish exiting.
+for _ in $(seq 1 50); do
+  left=$(ls /dev/shm | grep '^plahx_coord_' | sort | comm -13 shm.before - || true)
+  [ -z "$left" ] && break
+  sleep 0.1
+done
+[ -z "$left" ] || { echo "shared-memory files left behind in /dev/shm:"; echo "$left"; exit 1; }
 echo "ok: 6 jobs through sbatch on a local Slurm, the second submission skipped them all"

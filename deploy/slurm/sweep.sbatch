@@ -41,6 +41,12 @@ WORKERS_PID=$!
 status=0
 plahx sweep --spec "$SPEC" --out "$OUT" --cluster "$COORDINATOR" --token-file "$TOKEN" || status=$?
 plahx report "$OUT" || true
-kill "$WORKERS_PID" "$COORD_PID" 2>/dev/null || true
+# Stop the daemons with SIGTERM to their tasks, workers first: the coordinator removes its
+# shared-memory files as it stops, once no worker holds them. (Killing an srun instead makes
+# slurmstepd SIGKILL its tasks, and a killed coordinator leaves those files behind.) The
+# coordinator's srun is this allocation's step 0, the workers' step 1.
+scancel --signal=TERM "${SLURM_JOB_ID}.1" 2>/dev/null || kill "$WORKERS_PID" 2>/dev/null || true
+wait "$WORKERS_PID" 2>/dev/null || true
+scancel --signal=TERM "${SLURM_JOB_ID}.0" 2>/dev/null || kill "$COORD_PID" 2>/dev/null || true
 wait || true
 exit "$status"
