@@ -285,7 +285,8 @@ fn planners_figure(rows: &[stats::PlannerRow]) -> plots::Figure {
         title: "Planners side by side".into(),
         x_label: "domain".into(),
         categories: groups,
-        columns: 3,
+        // One column: the domain names need the width.
+        columns: 1,
         panels: vec![
             plots::Panel {
                 title: "success (%)".into(),

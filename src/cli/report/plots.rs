@@ -32,6 +32,21 @@ pub struct Figure {
 
 const FONT: &str = "sans-serif";
 
+impl Figure {
+    /// Pixels per panel: 480, or wider when the x axis' category names (13 px text, about
+    /// 8 px a character) would otherwise run into each other.
+    fn panel_width(&self) -> u32 {
+        let longest = self
+            .categories
+            .iter()
+            .map(|c| c.chars().count())
+            .max()
+            .unwrap_or(0) as u32;
+        let axis_and_margins = 100;
+        (self.categories.len() as u32 * (8 * longest + 16) + axis_and_margins).max(480)
+    }
+}
+
 /// Registers a system font with plotters once; the error says where it looked.
 fn font() -> Result<(), String> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
@@ -72,7 +87,10 @@ fn font() -> Result<(), String> {
 pub fn write(figure: &Figure, stem: &Path) -> Result<(), String> {
     font()?;
     let rows = figure.panels.len().div_ceil(figure.columns.max(1)).max(1);
-    let size = (480 * figure.columns.max(1) as u32, 60 + 340 * rows as u32);
+    let size = (
+        figure.panel_width() * figure.columns.max(1) as u32,
+        60 + 340 * rows as u32,
+    );
     let svg = stem.with_extension("svg");
     draw(
         SVGBackend::new(&svg, size).into_drawing_area(),
