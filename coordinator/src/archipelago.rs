@@ -9,12 +9,21 @@
 //! worker had lived.
 //!
 //! Placement: islands go, in id order, to the live worker with the fewest islands per thread
-//! (ties to the older worker).
+//! (ties to the older worker). Workers left without an island (fewer islands than workers),
+//! and free workers that join mid-run, still get the task, and only borrow searches.
+//!
+//! Within a generation, a worker whose own searches are all started says `Idle`, and the
+//! coordinator asks the worker owing most reports to lend it unstarted searches (`Steal`,
+//! `Lend`, `Returned`; bookkeeping in [`crate::lending`]). A search's result depends only on
+//! its subspace and bound, so this changes when the barrier is reached, not what it
+//! produces. A lost thief's searches go back to their owners (`Reclaim`).
 
+use crate::lending::Lending;
 use crate::registry::{Outbox, Transport, WorkerEntry};
 use crate::state::{JobInput, Shared};
 use plahx_core::plahx::{
     Archipelago, GenerationStep, IslandId, IslandReport, Mailbox, OutputSignal, PlahxError,
+    SearchJob,
 };
 use plahx_proto::convert::step_to_wire;
 use plahx_proto::v1::{self, coordinator_message::Body};
@@ -29,8 +38,11 @@ use std::time::{Duration, Instant};
 /// What the cluster did for one job (the `cluster` object of `plan --cluster --json`).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ClusterStats {
-    /// Workers that ran islands of the job.
+    /// Workers that took part in the job: ran islands or borrowed searches (the most at
+    /// once).
     pub workers: usize,
+    /// Of those, the workers that held islands (the most at once).
+    pub workers_with_islands: usize,
     /// Worker name → transport of its generation messages.
     pub transport: BTreeMap<String, String>,
     pub messages_sent: u64,
@@ -42,7 +54,8 @@ pub struct ClusterStats {
     pub frames: FrameCounts,
     /// Seconds the driver waited at generation barriers.
     pub barrier_wait_seconds: f64,
-    /// Seconds workers reported busy in generations (summed over workers).
+    /// Seconds workers reported busy in generations, lent searches included (summed over
+    /// workers).
     pub worker_busy_seconds: f64,
     /// Milliseconds from the `StepDone` that carried a cheaper plan reaching the coordinator
     /// to the lowered bound leaving for each other worker (in lockstep, the rest of the
@@ -51,6 +64,10 @@ pub struct ClusterStats {
     pub workers_lost: Vec<String>,
     /// Islands restored on another worker after a loss.
     pub islands_moved: u32,
+    /// `Steal` requests sent on behalf of idle workers.
+    pub steals: u64,
+    /// Searches lent from one worker to another.
+    pub searches_lent: u64,
 }
 
 /// Generation messages (`Step` sent, `StepDone` received) per channel.
@@ -97,6 +114,7 @@ pub struct ClusterArchipelago {
     /// The first report of the current generation that claims a plan under the step's
     /// bound: when it arrived, its worker and the claimed cost.
     improvement: Option<(Instant, String, u32)>,
+    lending: Lending,
     pub stats: ClusterStats,
 }
 
@@ -127,6 +145,7 @@ impl ClusterArchipelago {
             names: BTreeMap::new(),
             allowed: workers.into_iter().collect(),
             improvement: None,
+            lending: Lending::default(),
             stats: ClusterStats::default(),
         };
         let islands: Vec<IslandId> = (0..a.sizes.len() as IslandId).collect();
@@ -190,11 +209,20 @@ impl ClusterArchipelago {
         for (worker, ids) in share {
             self.assign(&worker, &ids);
         }
+        if self.shared.options.steal {
+            // Workers left without islands still get the task: they borrow searches.
+            for w in &workers {
+                if !self.has_task.contains(&w.id) {
+                    self.assign(&w.id, &[]);
+                }
+            }
+        }
+        let with_islands = self.placement.values().collect::<BTreeSet<_>>().len();
+        self.stats.workers_with_islands = with_islands.max(self.stats.workers_with_islands);
         self.stats.workers = self
-            .placement
-            .values()
-            .collect::<BTreeSet<_>>()
+            .has_task
             .len()
+            .max(with_islands)
             .max(self.stats.workers);
         Ok(())
     }
@@ -304,9 +332,9 @@ impl ClusterArchipelago {
         pending: &BTreeSet<IslandId>,
     ) -> Result<(), PlahxError> {
         let islands = self.islands_of(lost);
-        self.has_task.remove(lost);
-        if islands.is_empty() {
-            return Ok(());
+        let had_task = self.has_task.remove(lost);
+        if !had_task && islands.is_empty() {
+            return Ok(()); // not one of this job's workers
         }
         let name = self
             .names
@@ -314,6 +342,9 @@ impl ClusterArchipelago {
             .cloned()
             .unwrap_or_else(|| lost.to_string());
         self.stats.workers_lost.push(name.clone());
+        if islands.is_empty() {
+            return Ok(()); // a thief: its loans go back to their owners
+        }
         self.stats.islands_moved += islands.len() as u32;
         for i in &islands {
             self.placement.remove(i);
@@ -440,6 +471,144 @@ impl ClusterArchipelago {
     }
 }
 
+/// Search lending (see the module header).
+impl ClusterArchipelago {
+    /// Asks a busier worker to lend idle `thief` some of its unstarted searches.
+    fn steal_for(&mut self, thief: &str, step: &GenerationStep, pending: &BTreeSet<IslandId>) {
+        if !self.shared.options.steal || !self.has_task.contains(thief) {
+            return;
+        }
+        let mut owing: BTreeMap<String, usize> = BTreeMap::new();
+        for i in pending {
+            if let Some(w) = self.placement.get(i) {
+                *owing.entry(w.clone()).or_default() += 1;
+            }
+        }
+        let Some(victim) = self.lending.ask(thief, &owing) else {
+            return;
+        };
+        let steal = v1::Steal {
+            job_id: self.job.clone(),
+            generation: step.generation,
+            thief: thief.to_string(),
+        };
+        match self.outbox(&victim) {
+            Some(o) => {
+                self.count_sent(steal.encoded_len());
+                self.stats.steals += 1;
+                o.data(Body::Steal(steal));
+            }
+            None => self.lending.answered(&victim, thief, true),
+        }
+    }
+
+    /// Forwards `owner`'s answer to the thief it was asked for; an empty answer sends the
+    /// thief's ask elsewhere.
+    fn forward_lend(
+        &mut self,
+        owner: &str,
+        mut lend: v1::Lend,
+        step: &GenerationStep,
+        pending: &BTreeSet<IslandId>,
+    ) {
+        if lend.generation != step.generation {
+            return;
+        }
+        self.stats.messages_received += 1;
+        self.stats.bytes_received += lend.encoded_len() as u64;
+        let thief = lend.thief.clone();
+        let asked = self.lending.was_asked(owner, &thief);
+        let count = match postcard::from_bytes::<Vec<SearchJob>>(&lend.searches) {
+            _ if lend.searches.is_empty() => 0,
+            Ok(searches) => searches.len(),
+            Err(e) => {
+                tracing::warn!(owner, "undecodable lent searches: {e}");
+                usize::MAX
+            }
+        };
+        self.lending.answered(owner, &thief, count == 0);
+        if count == 0 {
+            return self.steal_for(&thief, step, pending);
+        }
+        let thief_outbox = self.outbox(&thief).filter(|_| asked && count != usize::MAX);
+        match thief_outbox {
+            Some(o) => {
+                lend.owner = owner.to_string();
+                self.count_sent(lend.encoded_len());
+                self.stats.searches_lent += count as u64;
+                o.data(Body::Lend(lend));
+            }
+            // The owner holds them as lent: it must run them itself.
+            None => self.send_reclaim(owner, &thief, step),
+        }
+    }
+
+    /// Forwards results of lent searches from `thief` to their owner.
+    fn forward_returned(&mut self, thief: &str, mut returned: v1::Returned) {
+        self.stats.messages_received += 1;
+        self.stats.bytes_received += returned.encoded_len() as u64;
+        self.stats.worker_busy_seconds += returned.busy_seconds.max(0.0);
+        if !self.placement.values().any(|w| *w == returned.owner) {
+            return;
+        }
+        if let Some(o) = self.outbox(&returned.owner) {
+            returned.thief = thief.to_string();
+            self.count_sent(returned.encoded_len());
+            o.data(Body::Returned(returned));
+        }
+    }
+
+    /// A worker joined mid-run: while no other job waits for one, a free worker joins this
+    /// job as a borrower of searches, at once.
+    fn enlist(&mut self, step: &GenerationStep, pending: &BTreeSet<IslandId>) {
+        if !self.shared.options.steal || self.shared.has_queued() {
+            return;
+        }
+        let Some(worker) = self.shared.claim_worker(&self.job, false) else {
+            return;
+        };
+        self.allowed.insert(worker.clone());
+        if let Some(w) = self.shared.registry().get(&worker) {
+            self.names.insert(w.id.clone(), w.name.clone());
+            self.stats
+                .transport
+                .insert(w.name.clone(), w.transport.name().to_string());
+        }
+        self.assign(&worker, &[]);
+        self.stats.workers = self.stats.workers.max(self.has_task.len());
+        self.steal_for(&worker, step, pending);
+    }
+
+    fn send_reclaim(&mut self, owner: &str, thief: &str, step: &GenerationStep) {
+        if let Some(o) = self.outbox(owner) {
+            let reclaim = v1::Reclaim {
+                job_id: self.job.clone(),
+                generation: step.generation,
+                thief: thief.to_string(),
+            };
+            self.count_sent(reclaim.encoded_len());
+            o.data(Body::Reclaim(reclaim));
+        }
+    }
+
+    /// After `lost` is gone: every other worker takes back what it lent it, and thieves that
+    /// waited on its answer ask elsewhere.
+    fn lending_lost(&mut self, lost: &str, step: &GenerationStep, pending: &BTreeSet<IslandId>) {
+        let owners: BTreeSet<String> = self
+            .placement
+            .values()
+            .filter(|w| w.as_str() != lost)
+            .cloned()
+            .collect();
+        for owner in owners {
+            self.send_reclaim(&owner, lost, step);
+        }
+        for thief in self.lending.lost(lost) {
+            self.steal_for(&thief, step, pending);
+        }
+    }
+}
+
 impl Archipelago for ClusterArchipelago {
     fn island_ids(&self) -> Vec<IslandId> {
         (0..self.sizes.len() as IslandId).collect()
@@ -455,6 +624,7 @@ impl Archipelago for ClusterArchipelago {
             by_worker.entry(w.clone()).or_default().push(i);
         }
         let improvement = self.improvement.take();
+        self.lending.reset();
         for (w, ids) in &by_worker {
             self.send_step(w, ids, step, &mail);
             if let Some((arrived, finder, cost)) = &improvement {
@@ -467,6 +637,15 @@ impl Archipelago for ClusterArchipelago {
         let mut pending: BTreeSet<IslandId> = self.island_ids().into_iter().collect();
         let mut reports: BTreeMap<IslandId, IslandReport> = BTreeMap::new();
         let waited = Instant::now();
+        let islandless: Vec<String> = self
+            .has_task
+            .iter()
+            .filter(|w| !by_worker.contains_key(*w))
+            .cloned()
+            .collect();
+        for w in islandless {
+            self.steal_for(&w, step, &pending);
+        }
         while !pending.is_empty() {
             if self.cancel.load(Ordering::Relaxed) {
                 self.stats.barrier_wait_seconds += waited.elapsed().as_secs_f64();
@@ -491,10 +670,17 @@ impl Archipelago for ClusterArchipelago {
                 }
                 JobInput::WorkerLost { worker, why } => {
                     self.recover(&worker, &why, step, &mail, &pending)?;
+                    self.lending_lost(&worker, step, &pending);
                 }
-                JobInput::WorkerJoined { .. }
-                | JobInput::JobDone { .. }
-                | JobInput::JobFailed { .. } => {}
+                JobInput::Idle { worker, idle } => {
+                    if idle.generation == step.generation {
+                        self.steal_for(&worker, step, &pending);
+                    }
+                }
+                JobInput::Lend { worker, lend } => self.forward_lend(&worker, lend, step, &pending),
+                JobInput::Returned { worker, returned } => self.forward_returned(&worker, returned),
+                JobInput::WorkerJoined { .. } => self.enlist(step, &pending),
+                JobInput::JobDone { .. } | JobInput::JobFailed { .. } => {}
             }
         }
         self.stats.barrier_wait_seconds += waited.elapsed().as_secs_f64();

@@ -180,7 +180,9 @@ fn spreads(
         _ => {}
     }
     let config = plahx_config(spec)?;
-    if config.islands < 2 || shared.has_queued() || shared.registry().free().is_empty() {
+    // One island spreads too when workers lend searches: the others borrow them.
+    let divisible = config.islands >= 2 || shared.options.steal;
+    if !divisible || shared.has_queued() || shared.registry().free().is_empty() {
         return Ok(None);
     }
     let task = ground_task(spec, lifted);

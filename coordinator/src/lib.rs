@@ -10,7 +10,8 @@
 //! - [`service`]: the `Cluster` (workers) and `Jobs` (clients) gRPC services;
 //! - [`scheduler`]: the job queue, workers pulling jobs as they free up;
 //! - [`job`]: one job from submission to validated result;
-//! - [`archipelago`]: a job's islands on the workers, behind the core's `Archipelago` trait;
+//! - [`archipelago`]: a job's islands on the workers, behind the core's `Archipelago` trait,
+//!   and [`lending`], its bookkeeping of searches idle workers borrow;
 //! - [`journal`]: the state directory;
 //! - [`membership`] and [`events`]: zenoh liveliness tokens and run events;
 //! - [`shm`]: the shared-memory data path to workers on this host.
@@ -19,6 +20,7 @@ pub mod archipelago;
 pub mod events;
 pub mod job;
 pub mod journal;
+pub mod lending;
 pub mod membership;
 pub mod options;
 pub mod registry;

@@ -32,6 +32,9 @@ pub struct CoordinatorOptions {
     /// How long shared-memory receivers (the coordinator's and, through the offer, the
     /// workers') poll before they sleep.
     pub shm_spin: Duration,
+    /// Let an idle worker run unstarted searches of a busier one within a generation
+    /// (results are the same either way; generations end sooner).
+    pub steal: bool,
     /// A name for this cluster (zenoh keys, logs).
     pub cluster: String,
     /// Serve zenoh membership and events on this address (a router; port 0: any free
@@ -53,6 +56,7 @@ impl Default for CoordinatorOptions {
             shm: true,
             shm_prefix: None,
             shm_spin: plahx_proto::shm::DEFAULT_SPIN,
+            steal: true,
             cluster: "plahx".into(),
             zenoh_listen: None,
         }

@@ -182,6 +182,21 @@ pub fn handle(shared: &Shared, worker: &str, msg: v1::WorkerMessage, via: Transp
                 o.data(v1::coordinator_message::Body::Pong(p));
             }
         }
+        Some(W::Idle(idle)) => {
+            let job = idle.job_id.clone();
+            let worker = worker.into();
+            shared.route(&job, JobInput::Idle { worker, idle });
+        }
+        Some(W::Lend(lend)) => {
+            let job = lend.job_id.clone();
+            let worker = worker.into();
+            shared.route(&job, JobInput::Lend { worker, lend });
+        }
+        Some(W::Returned(returned)) => {
+            let job = returned.job_id.clone();
+            let worker = worker.into();
+            shared.route(&job, JobInput::Returned { worker, returned });
+        }
         Some(W::Heartbeat(_)) => {}
         Some(W::Hello(_)) | None => tracing::warn!(worker, "unexpected message ignored"),
     }

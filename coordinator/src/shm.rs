@@ -79,11 +79,9 @@ pub fn open(shared: &Arc<Shared>, worker: &str) -> Result<Arc<ShmOut>, String> {
         loop {
             tokio::select! {
                 _ = &mut stop_rx => break,
-                frame = frames.recv() => match frame {
-                    Some(Ok(bytes)) => match <v1::WorkerMessage as prost::Message>::decode(bytes.as_slice()) {
-                        Ok(msg) => crate::service::handle(&shared, &worker, msg, crate::registry::Transport::Shm),
-                        Err(e) => tracing::warn!(%worker, "undecodable shared-memory frame: {e}"),
-                    },
+                frame = frames.recv_with(|b: &[u8]| <v1::WorkerMessage as prost::Message>::decode(b)) => match frame {
+                    Some(Ok(Ok(msg))) => crate::service::handle(&shared, &worker, msg, crate::registry::Transport::Shm),
+                    Some(Ok(Err(e))) => tracing::warn!(%worker, "undecodable shared-memory frame: {e}"),
                     Some(Err(e)) => tracing::warn!(%worker, "shared memory: {e}"),
                     None => break,
                 },

@@ -40,6 +40,19 @@ pub enum JobInput {
     WorkerJoined {
         worker: String,
     },
+    /// Search lending within a generation (see `archipelago.rs`).
+    Idle {
+        worker: String,
+        idle: v1::Idle,
+    },
+    Lend {
+        worker: String,
+        lend: v1::Lend,
+    },
+    Returned {
+        worker: String,
+        returned: v1::Returned,
+    },
 }
 
 /// Where a job is in its life.

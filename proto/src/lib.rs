@@ -35,4 +35,4 @@ pub mod bench {
 pub mod convert;
 
 /// The protocol version a coordinator and a worker must agree on at `Join`.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;

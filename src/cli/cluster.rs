@@ -212,6 +212,17 @@ impl LocalCluster {
         threads: usize,
         state_dir: Option<&Path>,
     ) -> Result<LocalCluster, String> {
+        LocalCluster::start_with(workers, transport, threads, state_dir, &[])
+    }
+
+    /// [`start`](Self::start) with further `plahx coordinator` flags.
+    pub fn start_with(
+        workers: usize,
+        transport: &str,
+        threads: usize,
+        state_dir: Option<&Path>,
+        coordinator_flags: &[&str],
+    ) -> Result<LocalCluster, String> {
         let exe =
             std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
         let scratch =
@@ -228,7 +239,8 @@ impl LocalCluster {
                 .arg("--state-dir")
                 .arg(&state_dir)
                 .args(["--shm-prefix", &prefix])
-                .args(["--zenoh", "127.0.0.1:0"]),
+                .args(["--zenoh", "127.0.0.1:0"])
+                .args(coordinator_flags),
         )?;
         let addr = wait_for_file(&ready, &mut children, Duration::from_secs(30))?;
         let url = format!("http://{addr}");

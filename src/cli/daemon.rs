@@ -55,6 +55,10 @@ pub struct CoordinatorArgs {
     #[arg(long, default_value_t = plahx_proto::shm::DEFAULT_SPIN.as_micros() as u64,
           value_name = "US", value_parser = clap::value_parser!(u64).range(0..=100_000))]
     shm_spin_us: u64,
+    /// Do not let an idle worker run a busier one's unstarted searches within a generation
+    /// (the same results either way; with it, generations wait for the slowest worker).
+    #[arg(long)]
+    no_steal: bool,
     /// A name for this cluster (zenoh keys, logs).
     #[arg(long, default_value = "plahx", value_name = "NAME")]
     cluster: String,
@@ -149,6 +153,7 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         shm: !a.no_shm,
         shm_prefix: a.shm_prefix,
         shm_spin: Duration::from_micros(a.shm_spin_us),
+        steal: !a.no_steal,
         cluster: a.cluster,
         zenoh_listen: a.zenoh,
     };

@@ -566,6 +566,35 @@ fn emit_with(a: &PlanArgs, r: &PlanReport, json: Option<&serde_json::Value>) -> 
             r.search_seconds,
             r.total_seconds
         );
+        if let Some(line) = json.and_then(|v| cluster_line(&v["cluster"])) {
+            eprintln!("{line}");
+        }
     }
     exit
+}
+
+/// What the cluster did, in one line: its workers and their transports, the searches lent,
+/// the messages and the barrier wait (`None` without a `cluster` object).
+fn cluster_line(c: &serde_json::Value) -> Option<String> {
+    let transports = c["transport"].as_object()?;
+    let workers: Vec<String> = transports
+        .iter()
+        .map(|(name, t)| format!("{name} {}", t.as_str().unwrap_or("?")))
+        .collect();
+    let n = |k: &str| c[k].as_u64().unwrap_or(0);
+    if n("workers_with_islands") == 0 {
+        return Some(format!(
+            "cluster: the job ran whole on {}",
+            workers.join(", ")
+        ));
+    }
+    Some(format!(
+        "cluster: workers {} ({} with islands); {} searches lent; {} messages sent, {} received; barrier wait {:.3}s",
+        workers.join(", "),
+        n("workers_with_islands"),
+        n("searches_lent"),
+        n("messages_sent"),
+        n("messages_received"),
+        c["barrier_wait_seconds"].as_f64().unwrap_or(0.0)
+    ))
 }

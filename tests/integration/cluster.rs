@@ -223,6 +223,17 @@ fn in_process(config: &Path, d: &Path, p: &Path) -> Value {
     json(&out)
 }
 
+/// `plahx plan --json` of `d`/`p` with `config` on the cluster `c`, which must succeed.
+fn plan_on(c: &TestCluster, d: &Path, p: &Path, config: &Path) -> Value {
+    let out = c.plahx(&plan_args(
+        d,
+        p,
+        &["--config", s(config), "--json", "--cluster", &c.url],
+    ));
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    json(&out)
+}
+
 fn check_valid(d: &Path, p: &Path, report: &Value, dir: &Path) {
     let plan: Vec<&str> = report["plan"]
         .as_array()
@@ -244,13 +255,7 @@ fn two_workers_give_the_in_process_run(transport: &str) {
     let c = TestCluster::start(2, transport, None);
     let (d, p) = task(c.dir.path());
     let config = write(c.dir.path(), "plahx.toml", CONFIG);
-    let out = c.plahx(&plan_args(
-        &d,
-        &p,
-        &["--config", s(&config), "--json", "--cluster", &c.url],
-    ));
-    assert_eq!(code(&out), 0, "{}", stderr(&out));
-    let cluster = json(&out);
+    let cluster = plan_on(&c, &d, &p, &config);
     assert_eq!(cluster["cluster"]["workers"], 2, "both workers ran islands");
     for w in ["w1", "w2"] {
         assert_eq!(cluster["cluster"]["transport"][w], transport);
@@ -276,6 +281,33 @@ fn two_workers_give_the_in_process_run(transport: &str) {
     assert_eq!(outcome(&cluster), outcome(&in_process(&config, &d, &p)));
 }
 
+/// One island on two workers: the islandless one borrows searches, over gRPC and over shm,
+/// and the result is still the in-process run's.
+#[test]
+fn an_islandless_worker_borrows_searches_and_changes_nothing() {
+    for transport in ["grpc", "shm"] {
+        let c = TestCluster::start(2, transport, None);
+        let (d, p) = task(c.dir.path());
+        let config = write(
+            c.dir.path(),
+            "one-island.toml",
+            "population = 16\nislands = 1\nseed = 3\n",
+        );
+        let cluster = plan_on(&c, &d, &p, &config);
+        assert_eq!(cluster["cluster"]["workers"], 2, "both took part");
+        assert_eq!(cluster["cluster"]["workers_with_islands"], 1);
+        // The first steal of a generation is answered when the owner opens its step, with
+        // searches still unstarted.
+        assert!(
+            cluster["cluster"]["searches_lent"].as_u64().unwrap() > 0,
+            "{transport}: {}",
+            cluster["cluster"]
+        );
+        check_valid(&d, &p, &cluster, c.dir.path());
+        assert_eq!(outcome(&cluster), outcome(&in_process(&config, &d, &p)));
+    }
+}
+
 #[test]
 fn two_grpc_workers_give_the_in_process_run() {
     two_workers_give_the_in_process_run("grpc");
@@ -297,15 +329,65 @@ fn a_worker_stopped_mid_run_is_lost_after_its_lease_and_loses_nothing() {
     a_worker_lost_mid_run_loses_nothing(libc::SIGSTOP);
 }
 
+/// With one island on two workers, the second (younger, so islandless) worker only borrows
+/// searches; killing it mid-run hands its borrowed searches back to their owner.
+#[test]
+fn a_thief_killed_mid_run_loses_nothing() {
+    let mut c = TestCluster::start(1, "shm", None);
+    c.add_worker("w2", "shm", None);
+    c.wait_workers(2);
+    let cluster = run_and_kill(&mut c, 1, 1, libc::SIGKILL);
+    assert_eq!(
+        cluster["cluster"]["workers_lost"],
+        serde_json::json!(["w2"])
+    );
+    assert_eq!(cluster["cluster"]["islands_moved"], 0);
+    assert!(cluster["cluster"]["searches_lent"].as_u64().unwrap() > 0);
+}
+
 fn a_worker_lost_mid_run_loses_nothing(signal: i32) {
-    let c = TestCluster::start(2, "grpc", None);
+    let mut c = TestCluster::start(2, "grpc", None);
+    let cluster = run_and_kill(&mut c, 4, 0, signal);
+    assert_eq!(
+        cluster["cluster"]["workers_lost"],
+        serde_json::json!(["w1"])
+    );
+    assert!(cluster["cluster"]["islands_moved"].as_u64().unwrap() >= 1);
+}
+
+/// Runs a long job of `islands` islands on `c`, sends `signal` to worker `victim` after
+/// generation 2, and checks that the run went on to the end with the in-process result;
+/// gives its report.
+fn run_and_kill(c: &mut TestCluster, islands: usize, victim: usize, signal: i32) -> Value {
+    long_run(c, islands, |c| {
+        let victim = c.workers[victim].id() as i32;
+        // SAFETY: kill(2) on a child we started (a stopped one is killed when `c` drops).
+        unsafe {
+            libc::kill(victim, signal);
+        }
+    })
+}
+
+/// A worker started mid-run, with no job waiting, joins the run and borrows searches.
+#[test]
+fn a_worker_joining_mid_run_borrows_searches_and_changes_nothing() {
+    let mut c = TestCluster::start(1, "shm", None);
+    let cluster = long_run(&mut c, 4, |c| c.add_worker("w2", "shm", None));
+    assert_eq!(cluster["cluster"]["workers"], 2);
+    assert_eq!(cluster["cluster"]["workers_with_islands"], 1);
+    assert!(cluster["cluster"]["searches_lent"].as_u64().unwrap() > 0);
+}
+
+/// Runs a long job of `islands` islands on `c`, does `act` after generation 2, and checks
+/// that the run went on to the end with the in-process result; gives its report.
+fn long_run(c: &mut TestCluster, islands: usize, act: impl FnOnce(&mut TestCluster)) -> Value {
     let d = write(c.dir.path(), "gripper.pddl", common::GRIPPER_DOMAIN);
     let p = write(c.dir.path(), "gripper-8.pddl", &common::gripper_problem(8));
     // Long enough that the kill lands mid-run: no early stop, 60 generations.
     let config = write(
         c.dir.path(),
         "long.toml",
-        "population = 32\nislands = 4\nmigrate_every = 2\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\nstall_generations = 0\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n",
+        &format!("population = 32\nislands = {islands}\nmigrate_every = 2\nseed = 5\ngenerations = 60\nstop_after = 1000\nstop_at_optimum = false\nstall_generations = 0\npolish_expansions = 0\nlocal_expansions = 2000\npopulation_expansions = 0\n"),
     );
     let mut watch = c
         .command()
@@ -340,27 +422,19 @@ fn a_worker_lost_mid_run_loses_nothing(signal: i32) {
             break;
         }
     }
-    let victim = c.workers[0].id() as i32;
-    // SAFETY: kill(2) on a child we started (a stopped one is killed when `c` drops).
-    unsafe {
-        libc::kill(victim, signal);
-    }
+    act(c);
     let out = plan.wait_with_output().unwrap();
     let _ = watch.kill();
     let _ = watch.wait();
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let cluster = json(&out);
     assert_eq!(
-        cluster["cluster"]["workers_lost"],
-        serde_json::json!(["w1"])
-    );
-    assert!(cluster["cluster"]["islands_moved"].as_u64().unwrap() >= 1);
-    assert_eq!(
         cluster["plahx"]["generations"], 60,
         "the run went on to the end"
     );
     check_valid(&d, &p, &cluster, c.dir.path());
     assert_eq!(outcome(&cluster), outcome(&in_process(&config, &d, &p)));
+    cluster
 }
 
 #[test]
@@ -721,18 +795,12 @@ fn a_lying_worker_is_rejected_and_the_job_still_succeeds() {
         "rogue.toml",
         "population = 16\nislands = 4\nseed = 3\ngenerations = 8\nstop_after = 0\nstop_at_optimum = false\nstall_generations = 0\n",
     );
-    let out = c.plahx(&plan_args(
-        &d,
-        &p,
-        &["--config", s(&config), "--json", "--cluster", &c.url],
-    ));
-    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let report = plan_on(&c, &d, &p, &config);
     let lies = rogue.join().expect("the rogue worker ran");
     assert!(
         lies >= 2,
         "the rogue was asked for two generations, got {lies}"
     );
-    let report = json(&out);
     assert_eq!(report["status"], "solved");
     check_valid(&d, &p, &report, c.dir.path());
     assert!(

@@ -78,7 +78,10 @@ fn a_sweep_on_two_workers_resumes_and_reports() {
         }
         assert_eq!(r["status"], "solved", "{r}");
         assert!(r["length"].as_u64().unwrap() > 0);
-        assert!(["w1", "w2"].contains(&r["worker"].as_str().unwrap()), "{r}");
+        // One worker, or both for a job spread over them (the last jobs of a sweep, when no
+        // other job waits).
+        let names: Vec<&str> = r["worker"].as_str().unwrap().split(',').collect();
+        assert!(names.iter().all(|w| ["w1", "w2"].contains(w)), "{r}");
         let want = if r["planner"] == "astar" {
             "search"
         } else {
@@ -91,7 +94,7 @@ fn a_sweep_on_two_workers_resumes_and_reports() {
     }
     let workers: BTreeSet<&str> = results
         .iter()
-        .map(|r| r["worker"].as_str().unwrap())
+        .flat_map(|r| r["worker"].as_str().unwrap().split(','))
         .collect();
     assert_eq!(workers.len(), 2, "both workers ran jobs: {workers:?}");
 

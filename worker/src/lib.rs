@@ -3,12 +3,14 @@
 //! pool), exactly as the in-process planner does; or runs a whole job when asked. It
 //! reconnects with backoff when the coordinator goes away.
 //!
-//! Modules: [`job`] (a job's islands on one thread), [`shm`] (the shared-memory data path
+//! Modules: [`job`] (a job's islands on one thread), [`lending`] (the searches a step can
+//! lend to an idle worker), [`shm`] (the shared-memory data path
 //! and the merge of both inbound channels), [`fast_downward`] (whole jobs of Fast Downward
 //! planners).
 
 pub mod fast_downward;
 pub mod job;
+pub mod lending;
 pub mod shm;
 
 use job::{JobCommand, JobOut};
@@ -142,6 +144,7 @@ pub async fn run(
 struct JobHandle {
     commands: Sender<JobCommand>,
     cancel: Arc<AtomicBool>,
+    lender: Arc<lending::Lender>,
 }
 
 /// One connection to the coordinator, from `Join` to the end of its stream.
@@ -314,15 +317,14 @@ async fn next_frame(
     let Some(receiver) = frames.as_mut() else {
         return std::future::pending().await;
     };
-    match receiver.recv().await {
-        Some(Ok(bytes)) => {
-            match <v1::CoordinatorMessage as prost::Message>::decode(bytes.as_slice()) {
-                Ok(m) => Some(m),
-                Err(e) => {
-                    tracing::warn!("undecodable shared-memory frame: {e}");
-                    None
-                }
-            }
+    match receiver
+        .recv_with(|b: &[u8]| <v1::CoordinatorMessage as prost::Message>::decode(b))
+        .await
+    {
+        Some(Ok(Ok(m))) => Some(m),
+        Some(Ok(Err(e))) => {
+            tracing::warn!("undecodable shared-memory frame: {e}");
+            None
         }
         Some(Err(e)) => {
             tracing::warn!("shared memory: {e}");
@@ -353,6 +355,10 @@ fn handle(
                 tracing::warn!(job = %s.job_id, "step for a job this worker does not hold")
             }
         },
+        Some(C::Steal(s)) => lend(jobs, s, out),
+        Some(C::Lend(l)) => forward(jobs, &l.job_id.clone(), JobCommand::Borrowed(l)),
+        Some(C::Returned(r)) => forward(jobs, &r.job_id.clone(), JobCommand::Returned(r)),
+        Some(C::Reclaim(r)) => forward(jobs, &r.job_id.clone(), JobCommand::Reclaim(r)),
         Some(C::EndJob(e)) => {
             if let Some(j) = jobs.remove(&e.job_id) {
                 j.cancel.store(true, Ordering::SeqCst);
@@ -368,6 +374,31 @@ fn handle(
         None => {}
     }
     None
+}
+
+/// Hands a command to the job's thread, if this worker holds the job.
+fn forward(jobs: &BTreeMap<String, JobHandle>, job: &str, command: JobCommand) {
+    if let Some(j) = jobs.get(job) {
+        let _ = j.commands.send(command);
+    }
+}
+
+/// Answers a `Steal` with the searches the job's open step can spare, straight from the
+/// session (the job thread is busy searching): none if the step is closed or the job is not
+/// here; later, from the job thread, if the step is not open yet.
+fn lend(jobs: &BTreeMap<String, JobHandle>, s: v1::Steal, out: &JobOut) {
+    let loan = match jobs.get(&s.job_id) {
+        Some(j) => j.lender.lend(s.generation, &s.thief),
+        None => Some(lending::Loan::default()),
+    };
+    if let Some(loan) = loan {
+        (out.data)(lending::lend_message(
+            &s.job_id,
+            s.generation,
+            &s.thief,
+            loan,
+        ));
+    }
 }
 
 async fn heartbeats(out: UnboundedSender<v1::WorkerMessage>, every: Duration) {
@@ -398,17 +429,19 @@ fn assign(
     }
     let (tx, rx) = std::sync::mpsc::channel();
     let cancel = Arc::new(AtomicBool::new(false));
+    let lender = Arc::new(lending::Lender::default());
     jobs.insert(
         a.job_id.clone(),
         JobHandle {
             commands: tx,
             cancel: cancel.clone(),
+            lender: lender.clone(),
         },
     );
     let out = out.clone();
     std::thread::Builder::new()
         .name(format!("job-{}", a.job_id))
-        .spawn(move || job::run(a, rx, out, threads, cancel))
+        .spawn(move || job::run(a, rx, out, threads, cancel, lender))
         .expect("threads start");
 }
 
@@ -421,6 +454,7 @@ fn run_whole(jobs: &mut BTreeMap<String, JobHandle>, r: v1::RunJob, out: &JobOut
         JobHandle {
             commands: tx,
             cancel: cancel.clone(),
+            lender: Arc::default(),
         },
     );
     let control = out.control.clone();

@@ -394,21 +394,30 @@ impl AsyncShmReceiver {
     /// on; any other error is delivered once, and `None` follows for good. Cancel-safe: a
     /// `select!` branch that loses takes no frame with it.
     pub async fn recv(&mut self) -> Option<Result<Vec<u8>, ShmError>> {
+        self.recv_with(<[u8]>::to_vec).await
+    }
+
+    /// [`recv`](Self::recv), handing the frame to `read` in place (in shared memory, no copy):
+    /// the daemons decode their messages straight from it.
+    pub async fn recv_with<R>(
+        &mut self,
+        read: impl FnOnce(&[u8]) -> R,
+    ) -> Option<Result<R, ShmError>> {
         if self.failed {
             return None;
         }
-        let received = self.next_frame().await;
+        let received = self.next_frame(read).await;
         if let Err(e) = &received {
             self.failed = !matches!(e, ShmError::FramesLost { .. });
         }
         Some(received)
     }
 
-    async fn next_frame(&mut self) -> Result<Vec<u8>, ShmError> {
+    async fn next_frame<R>(&mut self, read: impl FnOnce(&[u8]) -> R) -> Result<R, ShmError> {
         let spin_until = Instant::now() + self.receiver.spin_before_wait;
         loop {
             if let Some(sample) = self.receiver.next_sample()? {
-                return Ok(sample.payload().to_vec());
+                return Ok(read(sample.payload()));
             }
             if Instant::now() < spin_until {
                 // Polling, as the blocking receiver does, but letting the runtime's other

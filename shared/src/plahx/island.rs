@@ -13,19 +13,24 @@
 //!    mutation; with `variation = "directed"`, failed members grow by their wanted actions
 //!    and plan-holders recombine their plans, see `growth.rs`).
 //!
+//! [`Island::evolve`] is [`Island::open`] (step 1 and the verdicts of step 2), the searches,
+//! and [`Island::close`] (the rest); a cluster worker may run some of the searches in another
+//! process (`generation.rs`).
+//!
 //! Step 2 may run on several threads; nothing it reads is written during the generation, so
 //! the island's state after `evolve` depends only on its state before and its inputs. An
 //! island serialises whole ([`Island::snapshot`]), so a checkpoint can be moved to another
 //! process and continued there with the same result.
 
-use super::config::{BoundSharing, ConflictMode, PlahxConfig, Seeding, Variation};
+use super::config::{ConflictMode, PlahxConfig, Seeding, Variation};
 use super::conflicts::{ConflictEvent, ConflictRecorder};
 use super::effort::Budgets;
 use super::error::PlahxError;
+use super::generation::{OpenGeneration, SearchJob, Verdict};
 use super::genome::ActionSpace;
-use super::growth::{grown, plan_genome, GrowthWorkspace};
+use super::growth::{grown, plan_genome};
 use super::guidance::Guidance;
-use super::local::{local_search, Fitness, LocalLimits, LocalResult};
+use super::local::{Fitness, LocalResult};
 use super::memo::{subspace_key, Memo, MemoEntry};
 use super::migration::{fair_replace, select_best};
 use super::seeding::{initial_genome, seed_kind};
@@ -36,12 +41,10 @@ use crate::ground::GroundTask;
 use crate::search::{SearchTask, SharedBound};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::time::Instant;
 
 /// An individual x^(i) and the fitness of its last evaluation (offspring inherit their first
 /// parent's until they are searched).
@@ -112,6 +115,13 @@ impl<'t> IslandContext<'t> {
         self
     }
 
+    /// Whether searches should not start: Ctrl-C or the coordinator said stop, or the run's
+    /// clock (`deadline`) ran out.
+    pub fn stopping(&self, deadline: Option<std::time::Instant>) -> bool {
+        self.cancel.load(std::sync::atomic::Ordering::Relaxed)
+            || deadline.is_some_and(|d| std::time::Instant::now() >= d)
+    }
+
     /// The cost at which a plan is proven optimal, LM-cut(s_I), when the run stops there.
     pub fn proven_optimum(&self) -> Option<u32> {
         self.guidance.lmcut.filter(|_| self.config.stop_at_optimum)
@@ -145,16 +155,6 @@ impl PartialEq for Scratch {
     fn eq(&self, _: &Scratch) -> bool {
         true
     }
-}
-
-/// How one member got its fitness this generation.
-enum Verdict {
-    /// Searched: index into the generation's searches.
-    Searched(usize),
-    /// A subspace searched for an earlier member of this generation.
-    Duplicate(usize),
-    Memo(Fitness),
-    Skipped,
 }
 
 impl Island {
@@ -237,10 +237,65 @@ impl Island {
         step: &GenerationStep,
         inbox: Vec<InputSignal>,
     ) -> IslandReport {
+        let open = self.open(ctx, step, inbox);
+        let results = open.run_all(ctx);
+        self.close(ctx, open, results)
+    }
+
+    /// Steps 1 and the first half of 2: absorbs the mail and decides how each member is
+    /// evaluated. The searches it needs are in the returned generation, to be run here or
+    /// anywhere else ([`SearchJob`](super::SearchJob)). Only earlier generations' memo
+    /// entries are read.
+    pub fn open(
+        &mut self,
+        ctx: &IslandContext,
+        step: &GenerationStep,
+        inbox: Vec<InputSignal>,
+    ) -> OpenGeneration {
+        self.absorb(inbox, step.generation as usize, ctx);
+        let mut verdicts = Vec::with_capacity(self.members.len());
+        let mut keys: Vec<u64> = Vec::new();
+        let mut jobs: Vec<SearchJob> = Vec::new();
+        let mut first: FxHashMap<u64, usize> = FxHashMap::default();
+        for member in &self.members {
+            let subspace = ctx.space.subspace(&member.genome);
+            let key = subspace_key(&subspace);
+            let verdict = if self.stopped {
+                Verdict::Skipped
+            } else if let Some(f) = self.memo.answer(key, step.bound) {
+                Verdict::Memo(f)
+            } else if let Some(&j) = first.get(&key) {
+                Verdict::Duplicate(j)
+            } else {
+                first.insert(key, jobs.len());
+                keys.push(key);
+                jobs.push(SearchJob {
+                    island: self.id,
+                    generation: step.generation,
+                    index: jobs.len() as u32,
+                    subspace,
+                    bound: step.bound,
+                });
+                Verdict::Searched(jobs.len() - 1)
+            };
+            verdicts.push(verdict);
+        }
+        OpenGeneration::new(step, verdicts, keys, jobs)
+    }
+
+    /// The rest of step 2, and steps 3 and 4, given the result of each of the generation's
+    /// searches (`None`: not run, because the run was stopping or the optimum was proven).
+    pub fn close(
+        &mut self,
+        ctx: &IslandContext,
+        open: OpenGeneration,
+        results: Vec<Option<LocalResult>>,
+    ) -> IslandReport {
+        let step = &open.step;
         let m = step.generation as usize;
-        self.absorb(inbox, m, ctx);
-        let deadline = step.time_left.map(|t| Instant::now() + t);
-        let (verdicts, searches, proved_optimum) = self.evaluate(ctx, step, deadline);
+        let proven_at = open.proven_at();
+        let (verdicts, searches) =
+            self.settle(open.verdicts, &open.keys, step.bound, proven_at, results);
         let mut stats = GenerationStats::default();
         let mut outputs = Vec::new();
         let directed = ctx.config.variation == Variation::Directed;
@@ -317,7 +372,7 @@ impl Island {
                 migrants: select_best(&self.members, ctx.config.migrants),
             });
         }
-        if proved_optimum {
+        if proven_at.is_some() {
             // The run ends at this barrier; offspring would never be evaluated.
             self.stopped = true;
         } else {
@@ -353,89 +408,20 @@ impl Island {
         }
     }
 
-    /// Decides how each member is evaluated, and runs the searches (in parallel when the
-    /// context says so); also whether one of them proved the optimum. Only earlier
-    /// generations' memo entries are read.
-    fn evaluate(
+    /// Drops the results after the first proving search, remembers the completed searches
+    /// in the memo, and marks the members of searches that did not complete as skipped.
+    fn settle(
         &mut self,
-        ctx: &IslandContext,
-        step: &GenerationStep,
-        deadline: Option<Instant>,
-    ) -> (Vec<Verdict>, Vec<LocalResult>, bool) {
-        let mut verdicts = Vec::with_capacity(self.members.len());
-        let mut jobs: Vec<(u64, Vec<u32>)> = Vec::new();
-        let mut first: FxHashMap<u64, usize> = FxHashMap::default();
-        for member in &self.members {
-            let subspace = ctx.space.subspace(&member.genome);
-            let key = subspace_key(&subspace);
-            let verdict = if self.stopped {
-                Verdict::Skipped
-            } else if let Some(f) = self.memo.answer(key, step.bound) {
-                Verdict::Memo(f)
-            } else if let Some(&j) = first.get(&key) {
-                Verdict::Duplicate(j)
-            } else {
-                first.insert(key, jobs.len());
-                jobs.push((key, subspace));
-                Verdict::Searched(jobs.len() - 1)
-            };
-            verdicts.push(verdict);
-        }
-        let stopping =
-            || ctx.cancel.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d);
-        // A plan at LM-cut(s_I) is optimal: later searches of this generation cannot improve
-        // on it and are skipped. Only searches after the first proving one (in member order)
-        // are dropped, so the outcome does not depend on how threads interleave.
-        let optimum = ctx.proven_optimum();
-        let proven_at = AtomicUsize::new(usize::MAX);
-        let search = |growth: &mut GrowthWorkspace,
-                      (j, (_, subspace)): (usize, &(u64, Vec<u32>))|
-         -> Option<LocalResult> {
-            if stopping() || j > proven_at.load(Ordering::Relaxed) {
-                return None;
+        mut verdicts: Vec<Verdict>,
+        keys: &[u64],
+        bound: u32,
+        proven_at: Option<usize>,
+        mut results: Vec<Option<LocalResult>>,
+    ) -> (Vec<Verdict>, Vec<LocalResult>) {
+        if let Some(p) = proven_at {
+            for r in results.iter_mut().skip(p + 1) {
+                *r = None;
             }
-            let own;
-            let bound = match ctx.config.bound_sharing {
-                BoundSharing::Generation => {
-                    own = SharedBound::new(step.bound);
-                    &own
-                }
-                BoundSharing::Immediate => {
-                    ctx.live_bound.offer(step.bound);
-                    &ctx.live_bound
-                }
-            };
-            let limits = LocalLimits {
-                expansions: ctx.budgets.local,
-                time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
-                cancel: ctx.cancel.clone(),
-                observe_conflicts: ctx.config.conflicts == ConflictMode::Search,
-                algorithm: ctx.config.local_search,
-                grow: ctx.config.variation == Variation::Directed,
-            };
-            let r = local_search(ctx.task, subspace, bound, &limits, growth);
-            if let (Some(lb), Some((_, cost))) = (optimum, &r.plan) {
-                if *cost <= lb {
-                    proven_at.fetch_min(j, Ordering::Relaxed);
-                }
-            }
-            Some(r)
-        };
-        let mut results: Vec<Option<LocalResult>> = if ctx.parallel {
-            jobs.par_iter()
-                .enumerate()
-                .map_init(|| GrowthWorkspace::new(&ctx.full_view), search)
-                .collect()
-        } else {
-            let mut growth = GrowthWorkspace::new(&ctx.full_view);
-            jobs.iter()
-                .enumerate()
-                .map(|job| search(&mut growth, job))
-                .collect()
-        };
-        let proven_at = proven_at.into_inner();
-        for r in results.iter_mut().skip(proven_at.saturating_add(1)) {
-            *r = None;
         }
         // A search stopped from outside says nothing about its subspace: its members count
         // as skipped, and the memo does not keep it.
@@ -452,9 +438,9 @@ impl Island {
             done[j] = true;
             if r.stats.expanded > 0 || r.plan.is_some() || r.fitness.score == u32::MAX {
                 self.memo.insert(
-                    jobs[j].0,
+                    keys[j],
                     MemoEntry {
-                        bound: step.bound,
+                        bound,
                         fitness: r.fitness,
                         wanted: r.wanted.clone(),
                     },
@@ -469,7 +455,7 @@ impl Island {
                 }
             }
         }
-        (verdicts, searches, proven_at != usize::MAX)
+        (verdicts, searches)
     }
 
     /// The wanted actions the memo remembers for member `i`'s subspace.

@@ -40,7 +40,7 @@ impl Fitness {
 }
 
 /// The result of one local search.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LocalResult {
     /// A plan (global action indices) and its cost, if the subspace holds one under the bound.
     pub plan: Option<(Vec<u32>, u32)>,

@@ -85,11 +85,7 @@ impl ResultLine {
             .as_object()
             .map(|m| m.keys().cloned().collect::<Vec<_>>().join(","));
         let plahx = &report["plahx"];
-        line.cpu_seconds = cluster["worker_busy_seconds"]
-            .as_f64()
-            .filter(|&c| c > 0.0 && cluster["workers"].as_u64() == Some(1) && plahx.is_null())
-            .or_else(|| plahx["cpu_seconds"].as_f64())
-            .or_else(|| cluster["worker_busy_seconds"].as_f64());
+        line.cpu_seconds = cpu_seconds(report);
         if plahx.is_object() {
             line.population = u(&plahx["population"]);
             line.islands = u(&plahx["islands"]);
@@ -268,9 +264,44 @@ impl Writer {
     }
 }
 
+/// A job's CPU seconds from its report: a whole job's are the worker's (Fast Downward's
+/// children included) or, for plahx, its driver's process time there; a spread job's are the
+/// coordinator's driver plus the seconds every worker reported busy on it (islands and
+/// borrowed searches).
+fn cpu_seconds(report: &serde_json::Value) -> Option<f64> {
+    let cluster = &report["cluster"];
+    let plahx = &report["plahx"];
+    let busy = cluster["worker_busy_seconds"].as_f64();
+    if cluster["workers_with_islands"]
+        .as_u64()
+        .is_some_and(|n| n > 0)
+    {
+        return Some(plahx["cpu_seconds"].as_f64().unwrap_or(0.0) + busy.unwrap_or(0.0));
+    }
+    busy.filter(|&c| c > 0.0 && cluster["workers"].as_u64() == Some(1) && plahx.is_null())
+        .or_else(|| plahx["cpu_seconds"].as_f64())
+        .or(busy)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_spread_jobs_cpu_seconds_count_its_workers() {
+        let whole_fd = serde_json::json!({"cluster": {"workers": 1, "worker_busy_seconds": 2.5}});
+        assert_eq!(cpu_seconds(&whole_fd), Some(2.5));
+        let whole_plahx = serde_json::json!({
+            "cluster": {"workers": 1, "worker_busy_seconds": 0.0},
+            "plahx": {"cpu_seconds": 1.5}
+        });
+        assert_eq!(cpu_seconds(&whole_plahx), Some(1.5));
+        let spread = serde_json::json!({
+            "cluster": {"workers": 2, "workers_with_islands": 1, "worker_busy_seconds": 3.0},
+            "plahx": {"cpu_seconds": 0.25}
+        });
+        assert_eq!(cpu_seconds(&spread), Some(3.25));
+    }
 
     fn line(job: &str, status: &str, class: Option<&str>, length: usize) -> ResultLine {
         ResultLine {

@@ -60,12 +60,11 @@ struct Targets {
 pub fn measure(args: &ClusterArgs) -> Result<RoundTrips, String> {
     let mut rows = Vec::new();
     let mut idle = Vec::new();
-    let spin = Duration::from_micros(args.spin_us);
-    let (shm, waiting) = measure_shm(args, spin, ShmRows::Daemons)?;
+    let (shm, waiting) = measure_shm(args, ShmRows::Daemons)?;
     rows.extend(shm);
     idle.push(waiting);
-    if !spin.is_zero() {
-        let (sleeping, waiting) = measure_shm(args, Duration::ZERO, ShmRows::NoSpin)?;
+    if args.spin_us > 0 {
+        let (sleeping, waiting) = measure_shm(args, ShmRows::NoSpin)?;
         rows.extend(sleeping);
         idle.push(waiting);
     }
@@ -159,15 +158,19 @@ impl ShmRows {
             ShmRows::NoSpin => "shm-nospin",
         }
     }
+
+    /// How long both ends poll before they sleep.
+    fn spin(self, args: &ClusterArgs) -> Duration {
+        match self {
+            ShmRows::Daemons => Duration::from_micros(args.spin_us),
+            ShmRows::NoSpin => Duration::ZERO,
+        }
+    }
 }
 
-/// The `rows` with both ends polling for `spin` before they sleep, and the peer's CPU while
-/// it waits.
-fn measure_shm(
-    args: &ClusterArgs,
-    spin: Duration,
-    rows_of: ShmRows,
-) -> Result<(Vec<Row>, IdleCpu), String> {
+/// The `rows`, and the peer's CPU while it waits.
+fn measure_shm(args: &ClusterArgs, rows_of: ShmRows) -> Result<(Vec<Row>, IdleCpu), String> {
+    let spin = rows_of.spin(args);
     let mut config = ShmConfig::unique("bench");
     config.spin_before_wait = spin;
     let spin_us = spin.as_micros().to_string();
@@ -207,11 +210,13 @@ fn measure_shm(
         let frame = vec![0xA5u8; size];
         let micros = time_loop(args, || {
             sender.send(&frame).map_err(|e| e.to_string())?;
-            let echoed =
-                runtime.block_on(async { tokio::time::timeout(STUCK, frames.recv()).await });
+            // Read in place, as the daemons decode their frames.
+            let echoed = runtime.block_on(async {
+                tokio::time::timeout(STUCK, frames.recv_with(<[u8]>::len)).await
+            });
             match echoed {
-                Ok(Some(Ok(echo))) if echo.len() == frame.len() => Ok(()),
-                Ok(Some(Ok(echo))) => Err(format!("echo of {} bytes, sent {}", echo.len(), size)),
+                Ok(Some(Ok(len))) if len == frame.len() => Ok(()),
+                Ok(Some(Ok(len))) => Err(format!("echo of {len} bytes, sent {size}")),
                 Ok(Some(Err(e))) => Err(e.to_string()),
                 Ok(None) => Err("the shm link failed".into()),
                 Err(_) => Err(format!("no echo within {STUCK:?}")),

@@ -62,6 +62,8 @@ pub struct Runs {
     #[serde(skip_serializing_if = "Option::is_none")]
     speedup: Option<Ratio>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    speedup_without_stealing: Option<Ratio>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     bound_propagation: Option<BoundPropagation>,
 }
 
@@ -81,6 +83,8 @@ struct Setup {
     barrier_wait_seconds: Option<f64>,
     /// Generation messages per channel, of the last repeat (cluster setups).
     frames: Option<Value>,
+    /// Searches lent between workers, median over repeats (cluster setups).
+    searches_lent: Option<f64>,
     #[serde(skip)]
     bound_ms: Vec<f64>,
 }
@@ -118,25 +122,40 @@ pub fn measure(args: &ClusterArgs, needs: Needs) -> Result<Runs, String> {
         task: task.clone(),
         config: config.clone(),
     };
-    let mut setups = Vec::new();
-    eprintln!("bench cluster: in-process runs ({} repeats)", args.repeats);
-    let baseline = plan.repeat(args.repeats, 1, None)?;
-    let reference = baseline.outcome.clone();
-    setups.push(baseline.setup("in-process", 0, 1, &reference));
+    // Each repeat runs every setup once, in turn, so that the host's drift falls on all of
+    // them alike.
+    let mut kinds = vec![Kind::new("in-process", 0, 1)];
     if needs.speedup {
-        let two = plan.repeat(args.repeats, 2, None)?;
-        setups.push(two.setup("in-process, 2 threads", 0, 2, &reference));
+        kinds.push(Kind::new("in-process, 2 threads", 0, 2));
     }
     if needs.overhead || needs.speedup {
-        eprintln!("bench cluster: 1-worker runs");
-        let one = plan.repeat(args.repeats, 1, Some((1, &args.transport)))?;
-        setups.push(one.setup("cluster, 1 worker", 1, 1, &reference));
+        kinds.push(Kind::new("cluster, 1 worker", 1, 1));
     }
     if needs.speedup || needs.bound {
-        eprintln!("bench cluster: 2-worker runs");
-        let two = plan.repeat(args.repeats, 1, Some((2, &args.transport)))?;
-        setups.push(two.setup("cluster, 2 workers", 2, 1, &reference));
+        kinds.push(Kind::new("cluster, 2 workers", 2, 1));
     }
+    if needs.speedup {
+        kinds.push(Kind {
+            steal: false,
+            ..Kind::new("cluster, 2 workers, no stealing", 2, 1)
+        });
+    }
+    let mut runs: Vec<Repeats> = kinds.iter().map(|_| Repeats::default()).collect();
+    for round in 1..=args.repeats.max(1) {
+        eprintln!(
+            "bench cluster: whole runs, round {round} of {}",
+            args.repeats.max(1)
+        );
+        for (kind, r) in kinds.iter().zip(runs.iter_mut()) {
+            plan.run_into(kind, &args.transport, r)?;
+        }
+    }
+    let reference = runs[0].outcome.clone();
+    let setups: Vec<Setup> = kinds
+        .iter()
+        .zip(&runs)
+        .map(|(k, r)| r.setup(k, &reference))
+        .collect();
     let median = |name: &str| {
         setups
             .iter()
@@ -169,6 +188,19 @@ pub fn measure(args: &ClusterArgs, needs: Needs) -> Result<Runs, String> {
         (true, Some(one), Some(two)) => Some(ratio(one / two, 1.7, false, "1 worker / 2 workers")),
         _ => None,
     };
+    let speedup_without_stealing = match (
+        needs.speedup,
+        median("cluster, 1 worker"),
+        median("cluster, 2 workers, no stealing"),
+    ) {
+        (true, Some(one), Some(two)) => Some(ratio(
+            one / two,
+            1.7,
+            false,
+            "1 worker / 2 workers without stealing",
+        )),
+        _ => None,
+    };
     let bound_propagation = needs.bound.then(|| bound_propagation(&setups));
     Ok(Runs {
         task: args.task.to_string(),
@@ -181,6 +213,7 @@ pub fn measure(args: &ClusterArgs, needs: Needs) -> Result<Runs, String> {
         setups,
         overhead,
         speedup,
+        speedup_without_stealing,
         bound_propagation,
     })
 }
@@ -202,52 +235,66 @@ struct PlanCommand {
     config: PathBuf,
 }
 
+/// One setup: where the plan runs.
+struct Kind {
+    name: &'static str,
+    /// 0: in-process.
+    workers: usize,
+    threads: usize,
+    /// Search lending on (the coordinator's default).
+    steal: bool,
+}
+
+impl Kind {
+    fn new(name: &'static str, workers: usize, threads: usize) -> Kind {
+        Kind {
+            name,
+            workers,
+            threads,
+            steal: true,
+        }
+    }
+}
+
 /// One setup's repeats.
+#[derive(Default)]
 struct Repeats {
     wall: Vec<f64>,
     outcome: Value,
     last: Value,
     barrier: Vec<f64>,
+    lent: Vec<f64>,
     bound_ms: Vec<f64>,
 }
 
 impl PlanCommand {
-    /// Runs the plan `repeats` times, in this process's child or (with `cluster`: workers and
-    /// transport) against a fresh local cluster each time: a coordinator answers a job it
-    /// has finished from its journal, and a fresh one also starts every repeat cold.
-    fn repeat(
-        &self,
-        repeats: usize,
-        threads: usize,
-        cluster: Option<(usize, &str)>,
-    ) -> Result<Repeats, String> {
-        let mut r = Repeats {
-            wall: Vec::new(),
-            outcome: Value::Null,
-            last: Value::Null,
-            barrier: Vec::new(),
-            bound_ms: Vec::new(),
+    /// Runs the plan once as `kind` says, in this process's child or against a fresh local
+    /// cluster (a coordinator answers a job it has finished from its journal, and a fresh
+    /// one also starts every repeat cold), and adds the run to `r`.
+    fn run_into(&self, kind: &Kind, transport: &str, r: &mut Repeats) -> Result<(), String> {
+        let local = match kind.workers {
+            0 => None,
+            n => {
+                let flags: &[&str] = if kind.steal { &[] } else { &["--no-steal"] };
+                Some(LocalCluster::start_with(n, transport, 1, None, flags)?)
+            }
         };
-        for _ in 0..repeats.max(1) {
-            let local = match cluster {
-                Some((workers, transport)) => {
-                    Some(LocalCluster::start(workers, transport, 1, None)?)
-                }
-                None => None,
-            };
-            let (seconds, json) = self.run_once(threads, local.as_ref().map(|c| c.url.as_str()))?;
-            drop(local);
-            r.wall.push(seconds);
-            r.outcome = outcome(&json);
-            if let Some(b) = json["cluster"]["barrier_wait_seconds"].as_f64() {
-                r.barrier.push(b);
-            }
-            if let Some(ms) = json["cluster"]["bound_propagation_ms"].as_array() {
-                r.bound_ms.extend(ms.iter().filter_map(Value::as_f64));
-            }
-            r.last = json;
+        let (seconds, json) =
+            self.run_once(kind.threads, local.as_ref().map(|c| c.url.as_str()))?;
+        drop(local);
+        r.wall.push(seconds);
+        r.outcome = outcome(&json);
+        if let Some(b) = json["cluster"]["barrier_wait_seconds"].as_f64() {
+            r.barrier.push(b);
         }
-        Ok(r)
+        if let Some(n) = json["cluster"]["searches_lent"].as_f64() {
+            r.lent.push(n);
+        }
+        if let Some(ms) = json["cluster"]["bound_propagation_ms"].as_array() {
+            r.bound_ms.extend(ms.iter().filter_map(Value::as_f64));
+        }
+        r.last = json;
+        Ok(())
     }
 
     fn run_once(&self, threads: usize, url: Option<&str>) -> Result<(f64, Value), String> {
@@ -276,17 +323,12 @@ impl PlanCommand {
 }
 
 impl Repeats {
-    fn setup(
-        &self,
-        name: &'static str,
-        workers: usize,
-        threads: usize,
-        reference: &Value,
-    ) -> Setup {
+    fn setup(&self, kind: &Kind, reference: &Value) -> Setup {
+        let workers = kind.workers;
         Setup {
-            setup: name,
+            setup: kind.name,
             workers,
-            threads,
+            threads: kind.threads,
             wall_seconds: self.wall.clone(),
             median_seconds: median(&self.wall),
             same_result: &self.outcome == reference,
@@ -294,6 +336,7 @@ impl Repeats {
             generations: self.last["plahx"]["generations"].as_u64(),
             barrier_wait_seconds: (!self.barrier.is_empty()).then(|| median(&self.barrier)),
             frames: (workers > 0).then(|| self.last["cluster"]["frames"].clone()),
+            searches_lent: (!self.lent.is_empty()).then(|| median(&self.lent)),
             bound_ms: self.bound_ms.clone(),
         }
     }
@@ -332,12 +375,12 @@ impl Runs {
             self.task, self.transport, self.repeats
         );
         println!(
-            "  {:<22} {:>9} {:>7} {:>7} {:>9} {:>12}  frames",
-            "setup", "median s", "same", "length", "gens", "barrier s"
+            "  {:<32} {:>9} {:>5} {:>7} {:>5} {:>10} {:>6}  frames",
+            "setup", "median s", "same", "length", "gens", "barrier s", "lent"
         );
         for s in &self.setups {
             println!(
-                "  {:<22} {:>9.3} {:>7} {:>7} {:>9} {:>12}  {}",
+                "  {:<32} {:>9.3} {:>5} {:>7} {:>5} {:>10} {:>6}  {}",
                 s.setup,
                 s.median_seconds,
                 if s.same_result { "yes" } else { "NO" },
@@ -345,10 +388,15 @@ impl Runs {
                 s.generations.map_or("-".into(), |g| g.to_string()),
                 s.barrier_wait_seconds
                     .map_or("-".into(), |b| format!("{b:.3}")),
+                s.searches_lent.map_or("-".into(), |n| format!("{n:.0}")),
                 s.frames.as_ref().map_or("-".into(), Value::to_string),
             );
         }
-        for (name, r) in [("overhead", &self.overhead), ("speedup", &self.speedup)] {
+        for (name, r) in [
+            ("overhead", &self.overhead),
+            ("speedup", &self.speedup),
+            ("speedup without stealing", &self.speedup_without_stealing),
+        ] {
             if let Some(r) = r {
                 println!(
                     "  {name}: {:.3}× ({}), target {} {:.2}: {}",
