@@ -29,12 +29,35 @@ if [ ! -s "$TOKEN" ]; then
   (umask 077 && head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$TOKEN" && echo >> "$TOKEN")
 fi
 
-srun --nodes=1 --ntasks=1 --nodelist="$HEAD" --overlap \
+# Sends SIGTERM to the step named NAME until its srun (PID) ends; a step still running after
+# 30 s is cancelled outright. The step is found by name: step numbers follow the order in
+# which the sruns reached slurmctld.
+stop_step() {
+  local name="$1" pid="$2" step="" _try _poll
+  for _try in $(seq 1 15); do
+    # A TERM that reaches a step before slurmstepd has started its tasks is lost, hence
+    # the repeats; a step not yet registered gets its srun signalled.
+    [ -n "$step" ] || step="$(squeue -h -s -j "$SLURM_JOB_ID" -o '%i %j' 2>/dev/null | awk -v n="$name" '$2 == n { print $1; exit }')"
+    if [ -n "$step" ]; then scancel --signal=TERM "$step" 2>/dev/null || true; else kill "$pid" 2>/dev/null || true; fi
+    for _poll in $(seq 1 20); do
+      kill -0 "$pid" 2>/dev/null || { wait "$pid" 2>/dev/null || true; return 0; }
+      sleep 0.1
+    done
+  done
+  echo "step $name ignored SIGTERM for 30 s: cancelling it" >&2
+  if [ -n "$step" ]; then scancel "$step" 2>/dev/null || true; else kill -9 "$pid" 2>/dev/null || true; fi
+  wait "$pid" 2>/dev/null || true
+}
+
+# The ready file of an earlier allocation on this output directory must not count as this
+# coordinator's.
+rm -f "$OUT/state/ready"
+srun --job-name=plahx-coordinator --nodes=1 --ntasks=1 --nodelist="$HEAD" --overlap \
   plahx coordinator --listen "0.0.0.0:${PLAHX_PORT}" --state-dir "$OUT/state" --token-file "$TOKEN" --ready-file "$OUT/state/ready" &
 COORD_PID=$!
 for _ in $(seq 1 300); do [ -s "$OUT/state/ready" ] && break; sleep 0.1; done
 
-srun --nodes="$SLURM_JOB_NUM_NODES" --ntasks-per-node=1 --overlap \
+srun --job-name=plahx-workers --nodes="$SLURM_JOB_NUM_NODES" --ntasks-per-node=1 --overlap \
   plahx worker --coordinator "$COORDINATOR" --token-file "$TOKEN" --threads "$THREADS" --transport auto &
 WORKERS_PID=$!
 
@@ -43,10 +66,7 @@ plahx sweep --spec "$SPEC" --out "$OUT" --cluster "$COORDINATOR" --token-file "$
 plahx report "$OUT" || true
 # Stop the daemons with SIGTERM to their tasks, workers first: the coordinator removes its
 # shared-memory files as it stops, once no worker holds them. (Killing an srun instead makes
-# slurmstepd SIGKILL its tasks, and a killed coordinator leaves those files behind.) The
-# coordinator's srun is this allocation's step 0, the workers' step 1.
-scancel --signal=TERM "${SLURM_JOB_ID}.1" 2>/dev/null || kill "$WORKERS_PID" 2>/dev/null || true
-wait "$WORKERS_PID" 2>/dev/null || true
-scancel --signal=TERM "${SLURM_JOB_ID}.0" 2>/dev/null || kill "$COORD_PID" 2>/dev/null || true
-wait || true
+# slurmstepd SIGKILL its tasks, and a killed coordinator leaves those files behind.)
+stop_step plahx-workers "$WORKERS_PID"
+stop_step plahx-coordinator "$COORD_PID"
 exit "$status"
