@@ -4,6 +4,7 @@
 //! reason when the model file is absent.
 
 use plahx_domains::Domain;
+use plahx_translate::backend::llama::{Batch, Context, Model, Sampler};
 use plahx_translate::backend::FinishReason;
 use plahx_translate::demos::train_split;
 use plahx_translate::{
@@ -92,6 +93,49 @@ fn grammar_decoding_writes_the_z_layout_and_the_prefix_is_reused() {
     assert!(b.attempts[0].reused_prompt_tokens >= first.prompt_tokens - 1);
     // Greedy decoding is deterministic.
     assert_eq!(a.attempts[0].completion, b.attempts[0].completion);
+}
+
+/// Greedy decoding asks the grammar about its pick only, and filters the whole vocabulary
+/// only when the pick is refused; a draw at a temperature always filters first. At a
+/// temperature this low the draw is the best allowed token, so both must write the same text,
+/// here under a grammar the model's own first choice breaks.
+#[test]
+fn greedy_grammar_decoding_picks_what_filtering_first_picks() {
+    let Some(path) = model() else { return };
+    let model = Model::load(&path).unwrap();
+    let grammar = r#"root ::= "(" [a-z]+ " " [0-9]+ ")" (" (" [a-z]+ ")")*"#;
+    let free = decode(&model, None, 0.0);
+    let greedy = decode(&model, Some(grammar), 0.0);
+    let cold = decode(&model, Some(grammar), 1e-4);
+    assert!(!free.starts_with('('), "{free:?}");
+    assert!(greedy.starts_with('(') && greedy.len() > 10, "{greedy:?}");
+    assert_eq!(greedy, cold);
+}
+
+/// Up to 24 tokens after a plain prompt.
+fn decode(model: &Model, grammar: Option<&str>, temperature: f32) -> String {
+    let mut ctx = Context::new(model, 512, 512, 2).unwrap();
+    let prompt = model
+        .tokenize("Write a short story about a cat named Tom.")
+        .unwrap();
+    let mut batch = Batch::new(prompt.len());
+    for (i, &t) in prompt.iter().enumerate() {
+        batch.push(t, i, i + 1 == prompt.len()).unwrap();
+    }
+    ctx.decode(&batch).unwrap();
+    let mut sampler = Sampler::new(model, grammar, temperature, 7).unwrap();
+    let mut text = Vec::new();
+    for pos in prompt.len()..prompt.len() + 24 {
+        let t = sampler.sample(&ctx).unwrap();
+        if model.is_end_of_generation(t) {
+            break;
+        }
+        text.extend(model.piece(t));
+        batch.clear();
+        batch.push(t, pos, true).unwrap();
+        ctx.decode(&batch).unwrap();
+    }
+    String::from_utf8_lossy(&text).into_owned()
 }
 
 #[test]

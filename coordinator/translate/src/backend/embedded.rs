@@ -326,7 +326,7 @@ impl Session<'_> {
                 finish = FinishReason::Timeout;
                 break;
             }
-            let token = sampler.sample(&mut self.ctx);
+            let token = sampler.sample(&self.ctx)?;
             if self.model.is_end_of_generation(token) {
                 finish = FinishReason::Stop;
                 break;

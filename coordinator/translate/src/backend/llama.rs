@@ -268,6 +268,7 @@ pub enum DecodeError {
 pub struct Context<'m> {
     raw: NonNull<sys::llama_context>,
     abort: Box<Abort>,
+    n_vocab: usize,
     _model: PhantomData<&'m Model>,
 }
 
@@ -294,9 +295,12 @@ impl<'m> Context<'m> {
             sys::llama_init_from_model(model.raw.as_ptr(), p)
         };
         let raw = NonNull::new(raw).ok_or("llama.cpp cannot create a context")?;
+        // SAFETY: the vocabulary lives as long as the model.
+        let n_vocab = unsafe { sys::llama_vocab_n_tokens(model.vocab()) }.max(0) as usize;
         Ok(Context {
             raw,
             abort,
+            n_vocab,
             _model: PhantomData,
         })
     }
@@ -310,6 +314,20 @@ impl<'m> Context<'m> {
     pub fn n_ctx(&self) -> usize {
         // SAFETY: the context is alive.
         unsafe { sys::llama_n_ctx(self.raw.as_ptr()) as usize }
+    }
+
+    /// The logits of the last output of the last decode, one per vocabulary entry.
+    pub fn last_logits(&self) -> Result<&[f32], String> {
+        // SAFETY: -1 names the last output; llama.cpp returns null when there is none, and
+        // otherwise a row of n_vocab floats that stays valid until the next decode, which
+        // needs `&mut self`.
+        unsafe {
+            let row = sys::llama_get_logits_ith(self.raw.as_ptr(), -1);
+            if row.is_null() {
+                return Err("llama.cpp has no logits to sample from".into());
+            }
+            Ok(std::slice::from_raw_parts(row, self.n_vocab))
+        }
     }
 
     /// Empties the KV cache.
@@ -401,37 +419,55 @@ impl Drop for Batch {
     }
 }
 
-/// A sampler chain: an optional grammar, then greedy or temperature + seeded draw.
+/// Token selection: greedy or a temperature + seeded draw, optionally under a GBNF grammar.
+///
+/// Greedy decoding (temperature 0, the default) takes the highest logit and asks the grammar
+/// about that one token; only when the grammar refuses it does the whole vocabulary go
+/// through the grammar, and the highest allowed logit is taken. That is the token filtering
+/// first would pick, at one grammar check per step instead of one per vocabulary entry
+/// (49 152 for SmolLM2), which cost more than the model's own forward pass.
+/// A draw at a temperature filters first: redrawing after a refusal would bias the draw.
 pub struct Sampler {
-    raw: NonNull<sys::llama_sampler>,
+    grammar: Option<NonNull<sys::llama_sampler>>,
+    /// Temperature + seeded draw; `None` is greedy.
+    draw: Option<NonNull<sys::llama_sampler>>,
+    /// Scratch for whole-vocabulary passes, one entry per token, reused every step.
+    candidates: Vec<sys::llama_token_data>,
+    /// The index in `candidates` the last drawing pass picked.
+    last_pick: Option<usize>,
 }
 
 impl Sampler {
-    /// Builds the chain; `grammar` is GBNF text with a `root` rule.
+    /// Builds the samplers; `grammar` is GBNF text with a `root` rule.
     pub fn new(
         model: &Model,
         grammar: Option<&str>,
         temperature: f32,
         seed: u32,
     ) -> Result<Sampler, String> {
-        // SAFETY: the chain takes ownership of every sampler added to it; a null grammar
-        // sampler (a grammar llama.cpp rejects) is never added.
+        // SAFETY: the vocabulary lives as long as the model; each sampler created here is
+        // owned by `Sampler` (or by the chain it is added to) and freed once in `drop`.
         unsafe {
-            let chain = sys::llama_sampler_chain_init(sys::llama_sampler_chain_default_params());
-            let chain = NonNull::new(chain).ok_or("llama.cpp cannot create a sampler")?;
-            let sampler = Sampler { raw: chain };
+            let n_vocab = sys::llama_vocab_n_tokens(model.vocab()).max(0) as usize;
+            let mut sampler = Sampler {
+                grammar: None,
+                draw: None,
+                candidates: Vec::with_capacity(n_vocab),
+                last_pick: None,
+            };
             if let Some(g) = grammar {
                 let text = CString::new(g).map_err(|_| "the grammar contains a NUL byte")?;
                 let g =
                     sys::llama_sampler_init_grammar(model.vocab(), text.as_ptr(), c"root".as_ptr());
-                if g.is_null() {
-                    return Err("llama.cpp refused the grammar (its log says where)".into());
-                }
-                sys::llama_sampler_chain_add(chain.as_ptr(), g);
+                sampler.grammar = Some(
+                    NonNull::new(g).ok_or("llama.cpp refused the grammar (its log says where)")?,
+                );
             }
-            if temperature <= 0.0 {
-                sys::llama_sampler_chain_add(chain.as_ptr(), sys::llama_sampler_init_greedy());
-            } else {
+            if temperature > 0.0 {
+                let chain =
+                    sys::llama_sampler_chain_init(sys::llama_sampler_chain_default_params());
+                let chain = NonNull::new(chain).ok_or("llama.cpp cannot create a sampler")?;
+                sampler.draw = Some(chain);
                 sys::llama_sampler_chain_add(
                     chain.as_ptr(),
                     sys::llama_sampler_init_temp(temperature),
@@ -442,16 +478,122 @@ impl Sampler {
         }
     }
 
-    /// Samples (and accepts, advancing the grammar) a token from the last evaluated output.
-    pub fn sample(&mut self, ctx: &mut Context<'_>) -> Token {
-        // SAFETY: both alive; -1 is the last output of the last decode.
-        unsafe { sys::llama_sampler_sample(self.raw.as_ptr(), ctx.raw.as_ptr(), -1) }
+    /// Picks (and accepts, advancing the grammar) a token from the last evaluated output.
+    pub fn sample(&mut self, ctx: &Context<'_>) -> Result<Token, String> {
+        let logits = ctx.last_logits()?;
+        let token = match self.draw {
+            None => self.greedy(logits),
+            Some(draw) => {
+                self.fill(logits);
+                if let Some(g) = self.grammar {
+                    self.apply(g);
+                }
+                self.apply(draw);
+                self.selected()
+            }
+        }
+        .ok_or("the grammar allows no token here")?;
+        // SAFETY: the samplers are alive; accepting advances the grammar's parse state.
+        unsafe {
+            if let Some(g) = self.grammar {
+                sys::llama_sampler_accept(g.as_ptr(), token);
+            }
+            if let Some(d) = self.draw {
+                sys::llama_sampler_accept(d.as_ptr(), token);
+            }
+        }
+        Ok(token)
     }
+
+    fn greedy(&mut self, logits: &[f32]) -> Option<Token> {
+        let best = argmax(logits.iter().copied().enumerate())? as Token;
+        let Some(g) = self.grammar else {
+            return Some(best);
+        };
+        let mut one = [sys::llama_token_data {
+            id: best,
+            logit: logits[best as usize],
+            p: 0.0,
+        }];
+        if self.allows(g, &mut one) {
+            return Some(best);
+        }
+        self.fill(logits);
+        self.apply(g);
+        let allowed = self.candidates.iter().map(|c| (c.id as usize, c.logit));
+        argmax(allowed.filter(|(_, l)| *l > f32::NEG_INFINITY)).map(|id| id as Token)
+    }
+
+    /// Whether the grammar leaves this single candidate standing.
+    fn allows(
+        &self,
+        grammar: NonNull<sys::llama_sampler>,
+        one: &mut [sys::llama_token_data; 1],
+    ) -> bool {
+        let mut array = sys::llama_token_data_array {
+            data: one.as_mut_ptr(),
+            size: 1,
+            selected: -1,
+            sorted: false,
+        };
+        // SAFETY: the array points at `one`, alive for the call.
+        unsafe { sys::llama_sampler_apply(grammar.as_ptr(), &mut array) };
+        one[0].logit > f32::NEG_INFINITY
+    }
+
+    fn fill(&mut self, logits: &[f32]) {
+        self.candidates.clear();
+        self.candidates
+            .extend(
+                logits
+                    .iter()
+                    .enumerate()
+                    .map(|(id, &logit)| sys::llama_token_data {
+                        id: id as Token,
+                        logit,
+                        p: 0.0,
+                    }),
+            );
+    }
+
+    /// Runs `sampler` over the candidates; a drawing sampler marks its pick in `last_pick`.
+    fn apply(&mut self, sampler: NonNull<sys::llama_sampler>) {
+        let mut array = sys::llama_token_data_array {
+            data: self.candidates.as_mut_ptr(),
+            size: self.candidates.len(),
+            selected: -1,
+            sorted: false,
+        };
+        // SAFETY: the array covers `candidates`, alive and unaliased for the call; samplers
+        // may shrink `size` or reorder entries but never grow the array.
+        unsafe { sys::llama_sampler_apply(sampler.as_ptr(), &mut array) };
+        self.candidates.truncate(array.size);
+        self.last_pick = usize::try_from(array.selected).ok();
+    }
+
+    fn selected(&self) -> Option<Token> {
+        self.last_pick
+            .and_then(|i| self.candidates.get(i))
+            .map(|c| c.id)
+    }
+}
+
+/// The index of the first highest value (llama.cpp's greedy sampler breaks ties the same way).
+fn argmax(values: impl Iterator<Item = (usize, f32)>) -> Option<usize> {
+    let mut best: Option<(usize, f32)> = None;
+    for (i, v) in values {
+        if best.is_none_or(|(_, b)| v > b) {
+            best = Some((i, v));
+        }
+    }
+    best.map(|(i, _)| i)
 }
 
 impl Drop for Sampler {
     fn drop(&mut self) {
-        // SAFETY: the chain is freed once, with the samplers it owns.
-        unsafe { sys::llama_sampler_free(self.raw.as_ptr()) }
+        // SAFETY: each sampler is freed once; the draw chain frees the samplers it owns.
+        for s in [self.grammar, self.draw].into_iter().flatten() {
+            unsafe { sys::llama_sampler_free(s.as_ptr()) }
+        }
     }
 }
