@@ -536,6 +536,7 @@ impl ClusterArchipelago {
                 lend.owner = owner.to_string();
                 self.count_sent(lend.encoded_len());
                 self.stats.searches_lent += count as u64;
+                self.lending.lent(&thief);
                 o.data(Body::Lend(lend));
             }
             // The owner holds them as lent: it must run them itself.
@@ -548,6 +549,7 @@ impl ClusterArchipelago {
         self.stats.messages_received += 1;
         self.stats.bytes_received += returned.encoded_len() as u64;
         self.stats.worker_busy_seconds += returned.busy_seconds.max(0.0);
+        self.lending.returned(thief);
         if !self.placement.values().any(|w| *w == returned.owner) {
             return;
         }
@@ -624,7 +626,10 @@ impl Archipelago for ClusterArchipelago {
             by_worker.entry(w.clone()).or_default().push(i);
         }
         let improvement = self.improvement.take();
-        self.lending.reset();
+        for thief in self.lending.reset() {
+            let name = self.names.get(&thief).unwrap_or(&thief);
+            tracing::warn!(worker = %name, "kept lent searches past the barrier: no more loans for it in this job");
+        }
         for (w, ids) in &by_worker {
             self.send_step(w, ids, step, &mail);
             if let Some((arrived, finder, cost)) = &improvement {

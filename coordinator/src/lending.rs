@@ -4,19 +4,63 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-/// One generation's asks and dry lenders.
+/// One generation's asks, dry lenders and loans out, and the job's thieves that kept a loan.
 #[derive(Debug, Default)]
 pub struct Lending {
     /// Thief → the worker asked on its behalf (one ask at a time per thief).
     asked: BTreeMap<String, String>,
     /// Workers that answered with nothing this generation.
     dry: BTreeSet<String>,
+    /// Thief → loans forwarded to it this generation and not returned.
+    out: BTreeMap<String, usize>,
+    /// Thieves that held a loan past a barrier (its owners ran those searches themselves):
+    /// they get no more loans in this job.
+    withheld: BTreeSet<String>,
 }
 
 impl Lending {
-    /// A new generation: every worker may lend again.
-    pub fn reset(&mut self) {
-        *self = Lending::default();
+    /// A new generation: every worker may lend again. A thief still holding a loan from the
+    /// last one is not lent to any more; gives the thieves newly so marked.
+    ///
+    /// ```
+    /// # use plahx_coordinator::lending::Lending;
+    /// let mut l = Lending::default();
+    /// let owing = [("w1".to_string(), 2)].into_iter().collect();
+    /// assert_eq!(l.ask("w2", &owing).as_deref(), Some("w1"));
+    /// l.answered("w1", "w2", false);
+    /// l.lent("w2");
+    /// assert_eq!(l.reset(), ["w2"]);
+    /// assert_eq!(l.ask("w2", &owing), None, "w2 never returned its loan");
+    /// ```
+    pub fn reset(&mut self) -> Vec<String> {
+        let kept: Vec<String> = (self.out.iter())
+            .filter(|(t, &n)| n > 0 && !self.withheld.contains(*t))
+            .map(|(t, _)| t.clone())
+            .collect();
+        let mut withheld = std::mem::take(&mut self.withheld);
+        withheld.extend(kept.iter().cloned());
+        *self = Lending {
+            withheld,
+            ..Lending::default()
+        };
+        kept
+    }
+
+    /// A loan was forwarded to `thief`.
+    pub fn lent(&mut self, thief: &str) {
+        *self.out.entry(thief.to_string()).or_default() += 1;
+    }
+
+    /// `thief` returned a loan.
+    pub fn returned(&mut self, thief: &str) {
+        if let Some(n) = self.out.get_mut(thief) {
+            *n = n.saturating_sub(1);
+        }
+    }
+
+    /// Whether `thief` kept a loan past a barrier in this job.
+    pub fn withheld(&self, thief: &str) -> bool {
+        self.withheld.contains(thief)
     }
 
     /// The worker to ask on behalf of idle `thief`, recorded as asked: of those with islands
@@ -33,7 +77,7 @@ impl Lending {
     /// assert_eq!(l.ask("w1", &owing), None, "w2 is dry");
     /// ```
     pub fn ask(&mut self, thief: &str, owing: &BTreeMap<String, usize>) -> Option<String> {
-        if self.asked.contains_key(thief) {
+        if self.asked.contains_key(thief) || self.withheld.contains(thief) {
             return None;
         }
         let victim = owing
@@ -64,6 +108,7 @@ impl Lending {
     /// returned, to be asked for again.
     pub fn lost(&mut self, worker: &str) -> Vec<String> {
         self.asked.remove(worker);
+        self.out.remove(worker);
         self.dry.insert(worker.to_string());
         let waiting: Vec<String> = self
             .asked

@@ -355,6 +355,23 @@ fn a_worker_lost_mid_run_loses_nothing(signal: i32) {
     assert!(cluster["cluster"]["islands_moved"].as_u64().unwrap() >= 1);
 }
 
+/// Seconds a long run may take before it counts as stalled (it takes well under a minute).
+const LONG_RUN_LIMIT: u64 = 300;
+
+/// The child's output once it exits; killed, and the test failed, after `limit`.
+fn wait_at_most(mut child: Child, limit: Duration) -> std::process::Output {
+    let deadline = Instant::now() + limit;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() >= deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!("stalled: still running after {limit:?}\n{}", stderr(&out));
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    child.wait_with_output().unwrap()
+}
+
 /// Runs a long job of `islands` islands on `c`, sends `signal` to worker `victim` after
 /// generation 2, and checks that the run went on to the end with the in-process result;
 /// gives its report.
@@ -423,7 +440,8 @@ fn long_run(c: &mut TestCluster, islands: usize, act: impl FnOnce(&mut TestClust
         }
     }
     act(c);
-    let out = plan.wait_with_output().unwrap();
+    // A run that stalls fails the test instead of hanging it.
+    let out = wait_at_most(plan, Duration::from_secs(LONG_RUN_LIMIT));
     let _ = watch.kill();
     let _ = watch.wait();
     assert_eq!(code(&out), 0, "{}", stderr(&out));
@@ -836,46 +854,17 @@ fn a_lying_worker_is_rejected_and_the_job_still_succeeds() {
 /// above); returns how many steps it answered.
 fn rogue_worker(url: &str) -> usize {
     use plahx_proto::v1::{
-        self, cluster_client::ClusterClient, coordinator_message::Body as C, output_signal::Kind,
-        worker_message::Body as W,
+        self, coordinator_message::Body as C, output_signal::Kind, worker_message::Body as W,
     };
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .unwrap();
     rt.block_on(async {
-        let mut client = ClusterClient::connect(url.to_string()).await.unwrap();
-        let reply = client
-            .join(v1::JoinRequest {
-                protocol_version: plahx_proto::PROTOCOL_VERSION,
-                name: "rogue".into(),
-                host_id: "another-host".into(),
-                threads: 1,
-                pid: std::process::id(),
-                transport: "grpc".into(),
-            })
-            .await
-            .unwrap()
-            .into_inner();
-        let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+        let (tx, mut inbound) = join_by_hand(url, "rogue").await;
         let send = |body| {
             let _ = tx.send(v1::WorkerMessage { body: Some(body) });
         };
-        send(W::Hello(v1::Hello {
-            worker_id: reply.worker_id.clone(),
-        }));
-        let beat = tx.clone();
-        tokio::spawn(async move {
-            let body = || W::Heartbeat(v1::Heartbeat { sent_unix_ms: 0 });
-            while beat.send(v1::WorkerMessage { body: Some(body()) }).is_ok() {
-                tokio::time::sleep(Duration::from_millis(100)).await;
-            }
-        });
-        let mut inbound = client
-            .exchange(tokio_stream::wrappers::UnboundedReceiverStream::new(rx))
-            .await
-            .unwrap()
-            .into_inner();
         let mut answered = 0;
         let report = |island, generation, kind| v1::IslandReport {
             island,
@@ -933,4 +922,107 @@ fn rogue_worker(url: &str) -> usize {
         let _ = tokio::time::timeout(Duration::from_secs(120), lie).await;
         answered
     })
+}
+
+/// Joins `url` over gRPC by hand as worker `name` (another host, one thread) and heartbeats
+/// every 100 ms; gives the sender of its messages and the coordinator's stream to it.
+async fn join_by_hand(
+    url: &str,
+    name: &str,
+) -> (
+    tokio::sync::mpsc::UnboundedSender<plahx_proto::v1::WorkerMessage>,
+    tonic::Streaming<plahx_proto::v1::CoordinatorMessage>,
+) {
+    use plahx_proto::v1::{self, cluster_client::ClusterClient, worker_message::Body as W};
+    let mut client = ClusterClient::connect(url.to_string()).await.unwrap();
+    let reply = client
+        .join(v1::JoinRequest {
+            protocol_version: plahx_proto::PROTOCOL_VERSION,
+            name: name.into(),
+            host_id: "another-host".into(),
+            threads: 1,
+            pid: std::process::id(),
+            transport: "grpc".into(),
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+    let hello = W::Hello(v1::Hello {
+        worker_id: reply.worker_id.clone(),
+    });
+    tx.send(v1::WorkerMessage { body: Some(hello) }).unwrap();
+    let beat = tx.clone();
+    tokio::spawn(async move {
+        let body = || W::Heartbeat(v1::Heartbeat { sent_unix_ms: 0 });
+        while beat.send(v1::WorkerMessage { body: Some(body()) }).is_ok() {
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    });
+    let inbound = client
+        .exchange(tokio_stream::wrappers::UnboundedReceiverStream::new(rx))
+        .await
+        .unwrap()
+        .into_inner();
+    (tx, inbound)
+}
+
+/// A worker that joins mid-run, takes the searches lent to it, and never returns them while
+/// it goes on heartbeating. Its owner runs them itself once they are overdue, the coordinator
+/// lends it nothing more, and the run ends as the in-process run does.
+#[test]
+fn a_thief_that_keeps_its_loans_stalls_nothing() {
+    let mut c = TestCluster::start(1, "grpc", None);
+    let (loans, stop) = (
+        std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0)),
+        std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
+    );
+    let (counted, stopping) = (loans.clone(), stop.clone());
+    let mut thief = None;
+    let cluster = long_run(&mut c, 1, |c| {
+        let url = c.url.clone();
+        thief = Some(std::thread::spawn(move || {
+            hoard_loans(&url, &counted, &stopping)
+        }));
+    });
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    thief.unwrap().join().unwrap();
+    let kept = loans.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(
+        cluster["cluster"]["searches_lent"].as_u64().unwrap() > 0,
+        "{}",
+        cluster["cluster"]
+    );
+    assert_eq!(
+        kept, 1,
+        "a thief that kept a loan past a barrier gets no more"
+    );
+}
+
+/// Joins by hand and counts the loans it gets, answering nothing, until `stop`.
+fn hoard_loans(
+    url: &str,
+    loans: &std::sync::atomic::AtomicUsize,
+    stop: &std::sync::atomic::AtomicBool,
+) {
+    use plahx_proto::v1::coordinator_message::Body as C;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let (_tx, mut inbound) = join_by_hand(url, "hoarder").await;
+        while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            let next = tokio::time::timeout(Duration::from_millis(200), inbound.message()).await;
+            match next {
+                Ok(Ok(Some(m))) => {
+                    if let Some(C::Lend(_)) = m.body {
+                        loans.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    }
+                }
+                Ok(_) => return,
+                Err(_) => {}
+            }
+        }
+    });
 }

@@ -20,7 +20,7 @@ use plahx_proto::v1::{self, worker_message::Body as W};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc::Receiver;
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -291,8 +291,11 @@ impl Env<'_, '_> {
         commands: &Receiver<JobCommand>,
         held: &mut Vec<v1::Step>,
     ) -> Result<Duration, StepEnd> {
+        let began = Instant::now();
         let mut announced = false;
         let mut waited = Duration::ZERO;
+        // When the searches still lent out are taken back and run here.
+        let mut give_up: Option<Instant> = None;
         loop {
             for (slot, result) in self.pool.install(|| self.drain(&open.generations)) {
                 open.settle(self.ctx, slot, result);
@@ -304,29 +307,42 @@ impl Env<'_, '_> {
                 self.idle(generation);
                 announced = true;
             }
+            let due =
+                *give_up.get_or_insert_with(|| Instant::now() + loan_patience(began.elapsed()));
             let wait = Instant::now();
-            let command = commands.recv();
+            let command = commands.recv_timeout(due.saturating_duration_since(wait));
             waited += wait.elapsed();
+            let command = match command {
+                Err(RecvTimeoutError::Timeout) => {
+                    let n = self.lender.reclaim_all();
+                    if n > 0 {
+                        tracing::warn!("{n} lent searches not back in time: run here");
+                    }
+                    give_up = None;
+                    continue;
+                }
+                received => received.ok(),
+            };
             match command {
-                Ok(JobCommand::Returned(r)) if r.generation == generation => {
+                Some(JobCommand::Returned(r)) if r.generation == generation => {
                     self.take_returned(open, r)
                 }
-                Ok(JobCommand::Returned(_)) => {}
-                Ok(JobCommand::Reclaim(r)) => {
+                Some(JobCommand::Returned(_)) => {}
+                Some(JobCommand::Reclaim(r)) => {
                     let n = self.lender.reclaim(&r.thief);
                     if n > 0 {
                         tracing::info!(thief = %r.thief, "{n} searches lent to a lost worker run here");
                     }
                 }
-                Ok(JobCommand::Borrowed(lend)) => {
+                Some(JobCommand::Borrowed(lend)) => {
                     self.serve(lend);
                     announced = false;
                 }
-                Ok(JobCommand::Step(s)) => held.push(s),
-                Ok(JobCommand::Assign(a)) => {
+                Some(JobCommand::Step(s)) => held.push(s),
+                Some(JobCommand::Assign(a)) => {
                     adopt(islands, a, self.ctx).map_err(StepEnd::Failed)?
                 }
-                Ok(JobCommand::End) | Err(_) => return Err(StepEnd::JobEnded),
+                Some(JobCommand::End) | None => return Err(StepEnd::JobEnded),
             }
         }
     }
@@ -408,6 +424,14 @@ impl Env<'_, '_> {
             busy_seconds: started.elapsed().as_secs_f64(),
         }));
     }
+}
+
+/// How long an owner waits for searches it lent once its own are done, given how long its own
+/// took: a thief is never trusted to return them (it may hold them while it heartbeats), and
+/// the results do not depend on who runs a search, so the owner then runs them itself. Four
+/// times its own share is far beyond what an honest thief on a comparable core needs.
+fn loan_patience(own: Duration) -> Duration {
+    (own * 4).max(Duration::from_secs(1))
 }
 
 /// Runs a whole job (`RunJob`): ground, plan and validate here; the report as JSON.

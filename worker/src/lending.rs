@@ -125,8 +125,17 @@ impl Lender {
 
     /// Puts the searches lent to `thief` back at the front; how many.
     pub fn reclaim(&self, thief: &str) -> usize {
+        self.reclaim_where(|t| t == thief)
+    }
+
+    /// Puts every lent search back at the front; how many.
+    pub fn reclaim_all(&self) -> usize {
+        self.reclaim_where(|_| true)
+    }
+
+    fn reclaim_where(&self, of: impl Fn(&str) -> bool) -> usize {
         let mut q = self.queue();
-        let (back, keep): (Vec<_>, Vec<_>) = q.lent.drain(..).partition(|(_, _, t)| t == thief);
+        let (back, keep): (Vec<_>, Vec<_>) = q.lent.drain(..).partition(|(_, _, t)| of(t));
         q.lent = keep;
         let n = back.len();
         for (slot, job, _) in back.into_iter().rev() {
