@@ -856,11 +856,7 @@ fn rogue_worker(url: &str) -> usize {
     use plahx_proto::v1::{
         self, coordinator_message::Body as C, output_signal::Kind, worker_message::Body as W,
     };
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    rt.block_on(async {
+    on_tokio(async {
         let (tx, mut inbound) = join_by_hand(url, "rogue").await;
         let send = |body| {
             let _ = tx.send(v1::WorkerMessage { body: Some(body) });
@@ -922,6 +918,15 @@ fn rogue_worker(url: &str) -> usize {
         let _ = tokio::time::timeout(Duration::from_secs(120), lie).await;
         answered
     })
+}
+
+/// Runs `f` to completion on a runtime of its own (the hand-written workers' sessions).
+fn on_tokio<F: std::future::Future>(f: F) -> F::Output {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+        .block_on(f)
 }
 
 /// Joins `url` over gRPC by hand as worker `name` (another host, one thread) and heartbeats
@@ -1006,11 +1011,7 @@ fn hoard_loans(
     stop: &std::sync::atomic::AtomicBool,
 ) {
     use plahx_proto::v1::coordinator_message::Body as C;
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    rt.block_on(async {
+    on_tokio(async {
         let (_tx, mut inbound) = join_by_hand(url, "hoarder").await;
         while !stop.load(std::sync::atomic::Ordering::Relaxed) {
             let next = tokio::time::timeout(Duration::from_millis(200), inbound.message()).await;

@@ -433,8 +433,6 @@ pub struct Sampler {
     draw: Option<NonNull<sys::llama_sampler>>,
     /// Scratch for whole-vocabulary passes, one entry per token, reused every step.
     candidates: Vec<sys::llama_token_data>,
-    /// The index in `candidates` the last drawing pass picked.
-    last_pick: Option<usize>,
 }
 
 impl Sampler {
@@ -453,7 +451,6 @@ impl Sampler {
                 grammar: None,
                 draw: None,
                 candidates: Vec::with_capacity(n_vocab),
-                last_pick: None,
             };
             if let Some(g) = grammar {
                 let text = CString::new(g).map_err(|_| "the grammar contains a NUL byte")?;
@@ -488,8 +485,7 @@ impl Sampler {
                 if let Some(g) = self.grammar {
                     self.apply(g);
                 }
-                self.apply(draw);
-                self.selected()
+                self.apply(draw)
             }
         }
         .ok_or("the grammar allows no token here")?;
@@ -515,30 +511,14 @@ impl Sampler {
             logit: logits[best as usize],
             p: 0.0,
         }];
-        if self.allows(g, &mut one) {
+        run_sampler(g, &mut one);
+        if one[0].logit > f32::NEG_INFINITY {
             return Some(best);
         }
         self.fill(logits);
         self.apply(g);
         let allowed = self.candidates.iter().map(|c| (c.id as usize, c.logit));
         argmax(allowed.filter(|(_, l)| *l > f32::NEG_INFINITY)).map(|id| id as Token)
-    }
-
-    /// Whether the grammar leaves this single candidate standing.
-    fn allows(
-        &self,
-        grammar: NonNull<sys::llama_sampler>,
-        one: &mut [sys::llama_token_data; 1],
-    ) -> bool {
-        let mut array = sys::llama_token_data_array {
-            data: one.as_mut_ptr(),
-            size: 1,
-            selected: -1,
-            sorted: false,
-        };
-        // SAFETY: the array points at `one`, alive for the call.
-        unsafe { sys::llama_sampler_apply(grammar.as_ptr(), &mut array) };
-        one[0].logit > f32::NEG_INFINITY
     }
 
     fn fill(&mut self, logits: &[f32]) {
@@ -556,26 +536,33 @@ impl Sampler {
             );
     }
 
-    /// Runs `sampler` over the candidates; a drawing sampler marks its pick in `last_pick`.
-    fn apply(&mut self, sampler: NonNull<sys::llama_sampler>) {
-        let mut array = sys::llama_token_data_array {
-            data: self.candidates.as_mut_ptr(),
-            size: self.candidates.len(),
-            selected: -1,
-            sorted: false,
-        };
-        // SAFETY: the array covers `candidates`, alive and unaliased for the call; samplers
-        // may shrink `size` or reorder entries but never grow the array.
-        unsafe { sys::llama_sampler_apply(sampler.as_ptr(), &mut array) };
-        self.candidates.truncate(array.size);
-        self.last_pick = usize::try_from(array.selected).ok();
+    /// Runs `sampler` over the candidates, keeping what it leaves; gives the token a drawing
+    /// sampler picked.
+    fn apply(&mut self, sampler: NonNull<sys::llama_sampler>) -> Option<Token> {
+        let (kept, picked) = run_sampler(sampler, &mut self.candidates);
+        self.candidates.truncate(kept);
+        picked.and_then(|i| self.candidates.get(i)).map(|c| c.id)
     }
+}
 
-    fn selected(&self) -> Option<Token> {
-        self.last_pick
-            .and_then(|i| self.candidates.get(i))
-            .map(|c| c.id)
-    }
+/// Runs `sampler` over `data` (it may set logits to -inf, shrink or reorder, never grow);
+/// gives how many entries it kept and the index it picked, if it draws.
+fn run_sampler(
+    sampler: NonNull<sys::llama_sampler>,
+    data: &mut [sys::llama_token_data],
+) -> (usize, Option<usize>) {
+    let mut array = sys::llama_token_data_array {
+        data: data.as_mut_ptr(),
+        size: data.len(),
+        selected: -1,
+        sorted: false,
+    };
+    // SAFETY: the array covers `data`, alive and unaliased for the call.
+    unsafe { sys::llama_sampler_apply(sampler.as_ptr(), &mut array) };
+    (
+        array.size.min(data.len()),
+        usize::try_from(array.selected).ok(),
+    )
 }
 
 /// The index of the first highest value (llama.cpp's greedy sampler breaks ties the same way).
