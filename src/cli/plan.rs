@@ -108,7 +108,7 @@ pub(crate) struct PlahxFlags {
     #[arg(long, value_name = "V", value_parser = ["directed", "paper"])]
     variation: Option<String>,
     /// Search inside a subspace: anytime (GBFS with preferred operators until a plan exists,
-    /// then A* under f_global) or astar (the paper) [default: anytime].
+    /// then A* and f_global-bounded GBFS in turn) or astar (the paper) [default: anytime].
     #[arg(long, value_name = "S", value_parser = ["anytime", "astar"])]
     local_search: Option<String>,
     /// Budgets: scaled (with hFF(s_I); the expansion flags are floors) or fixed
@@ -116,7 +116,7 @@ pub(crate) struct PlahxFlags {
     #[arg(long, value_name = "E", value_parser = ["scaled", "fixed"])]
     effort: Option<String>,
     /// Stop after N generations without a cheaper plan once one exists, 0 = never
-    /// [default: 3].
+    /// [default: 1].
     #[arg(long, value_name = "N")]
     stall_generations: Option<usize>,
     /// Keep redundant plan steps (no greedy action elimination before archiving).

@@ -33,10 +33,10 @@
 //! population_expansions = 200000
 //! seeding = "guided"       # or "random" (the paper): genomes from s_I's relaxed plan and landmarks
 //! guided_share = 0.5       # the share of guided genomes in every island
-//! variation = "directed"   # or "paper": failed members grow, solved ones recombine plans
-//! local_search = "anytime" # or "astar" (the paper): GBFS first, A* under f_global once a plan exists
+//! variation = "directed"   # or "paper": failed members grow, solved ones explore or recombine
+//! local_search = "anytime" # or "astar" (the paper): GBFS first, then A* and bounded GBFS under f_global
 //! effort = "scaled"        # or "fixed": budgets follow |A| and hFF(s_I)
-//! stall_generations = 3    # stop after this many generations without a cheaper plan, 0 = off
+//! stall_generations = 1    # stop after this many generations without a cheaper plan, 0 = off
 //! fallback_search = "gbfs" # or "astar"
 //! eliminate_redundant = true # drop redundant plan steps before archiving
 //! paper = false            # true: start from the paper's configuration (see above)
@@ -156,10 +156,47 @@ pub enum Variation {
 pub enum LocalSearch {
     /// The paper: A* + hFF under f_global.
     Astar,
-    /// Lazy GBFS + hFF with preferred operators while no plan exists (f_global = ∞), A* + hFF
-    /// under f_global once one does.
+    /// Lazy GBFS + hFF with preferred operators while no plan exists (f_global = ∞). Once
+    /// one does, the island's searches alternate by position: A* + hFF under f_global, and
+    /// the same GBFS bounded by f_global (states with g + h ≥ f_global dropped).
     #[default]
     Anytime,
+}
+
+/// The search one local search runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LocalAlgorithm {
+    /// A* + hFF under f_global.
+    #[default]
+    Astar,
+    /// Lazy GBFS + hFF with preferred operators, bounded by f_global when there is one.
+    Gbfs,
+}
+
+impl LocalSearch {
+    /// The search of an island's `position`-th search of a generation that starts at
+    /// f_global = `bound`. A function of the job alone, so every process of a cluster runs
+    /// the same search for it.
+    ///
+    /// A* under f_global improves plans by a step or two where hFF is informative (miconic,
+    /// blocks); bounded GBFS finds the much shorter plans that A* cannot reach within its
+    /// budget where hFF has wide plateaus (gripper's two-handed trips: prob10 69 → 65). An
+    /// island improving with both gets both (DESIGN.md, "PLAHX at scale").
+    ///
+    /// ```
+    /// use plahx_core::plahx::{LocalAlgorithm, LocalSearch};
+    /// assert_eq!(LocalSearch::Anytime.algorithm(u32::MAX, 0), LocalAlgorithm::Gbfs);
+    /// assert_eq!(LocalSearch::Anytime.algorithm(40, 0), LocalAlgorithm::Astar);
+    /// assert_eq!(LocalSearch::Anytime.algorithm(40, 1), LocalAlgorithm::Gbfs);
+    /// assert_eq!(LocalSearch::Astar.algorithm(u32::MAX, 1), LocalAlgorithm::Astar);
+    /// ```
+    pub fn algorithm(self, bound: u32, position: u32) -> LocalAlgorithm {
+        match self {
+            LocalSearch::Astar => LocalAlgorithm::Astar,
+            LocalSearch::Anytime if bound == u32::MAX || position % 2 == 1 => LocalAlgorithm::Gbfs,
+            LocalSearch::Anytime => LocalAlgorithm::Astar,
+        }
+    }
 }
 
 /// Where the expansion budgets come from.
@@ -303,7 +340,7 @@ impl Default for PlahxConfig {
             variation: Variation::Directed,
             local_search: LocalSearch::Anytime,
             effort: Effort::Scaled,
-            stall_generations: 3,
+            stall_generations: 1,
             fallback_search: FallbackSearch::Gbfs,
             eliminate_redundant: true,
             paper: false,

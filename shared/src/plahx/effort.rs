@@ -8,7 +8,7 @@
 //! the IPC sets), while a subspace that lacks an action makes a search wander until its
 //! budget ends. The budget of a failing search is the price of a growth step, so the local
 //! budget is small: a base, a few expansions per step of the relaxed plan of s_I and per two
-//! actions of |A|, capped by `local_expansions`. Polishing gets five local budgets (a cheap
+//! actions of |A|, capped by `local_expansions`. Polishing gets one local budget (a cheap
 //! attempt; the population's A* under f_global improves plans instead). The population
 //! budget stays as configured. DESIGN.md ("PLAHX at scale") gives the measurements behind
 //! the factors.
@@ -22,14 +22,20 @@ pub const LOCAL_BASE: u64 = 500;
 pub const LOCAL_PER_STEP: u64 = 10;
 /// One local expansion per this many ground actions.
 pub const ACTIONS_PER_EXPANSION: u64 = 2;
+/// An improving search gets the local budget divided by this: an A* expansion evaluates
+/// every successor (about ten hFF calls on the IPC sets) where a lazy GBFS expansion makes
+/// one, and the A* searches under f_global dominated the run time after the first plan.
+pub const IMPROVE_DIVISOR: u64 = 2;
 /// Local budgets the polishing search gets.
-pub const POLISH_PER_LOCAL: u64 = 5;
+pub const POLISH_PER_LOCAL: u64 = 1;
 
 /// The budgets of one run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Budgets {
-    /// One local search.
+    /// One local search while no plan exists.
     pub local: u64,
+    /// One local search once a plan exists (under f_global).
+    pub improve: u64,
     /// All local searches together (0 = unlimited).
     pub population: u64,
     /// The polishing search (0 = none).
@@ -48,10 +54,13 @@ impl Budgets {
     /// assert_eq!(scaled.local, 500 + 600 + 500);
     /// let huge = Budgets::new(&PlahxConfig::default(), &guide, 100_000);
     /// assert_eq!(huge.local, 10_000); // capped by local_expansions
+    /// assert_eq!(scaled.local_under(u32::MAX), scaled.local); // no plan yet
+    /// assert_eq!(scaled.local_under(40), scaled.local / 2); // improving under f_global = 40
     /// ```
     pub fn new(config: &PlahxConfig, guidance: &Guidance, actions: usize) -> Budgets {
         let fixed = Budgets {
             local: config.local_expansions,
+            improve: config.local_expansions,
             population: config.population_expansions,
             polish: config.polish_expansions,
         };
@@ -66,8 +75,18 @@ impl Budgets {
             .max(1);
         Budgets {
             local,
+            improve: (local / IMPROVE_DIVISOR).max(1),
             population: fixed.population,
             polish: fixed.polish.min(POLISH_PER_LOCAL.saturating_mul(local)),
+        }
+    }
+
+    /// One local search's budget in a generation that starts at f_global = `bound`.
+    pub fn local_under(&self, bound: u32) -> u64 {
+        if bound == u32::MAX {
+            self.local
+        } else {
+            self.improve
         }
     }
 }

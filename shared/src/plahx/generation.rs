@@ -53,11 +53,11 @@ impl SearchJob {
             }
         };
         let limits = LocalLimits {
-            expansions: ctx.budgets.local,
+            expansions: ctx.budgets.local_under(self.bound),
             time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
             cancel: ctx.cancel.clone(),
             observe_conflicts: ctx.config.conflicts == ConflictMode::Search,
-            algorithm: ctx.config.local_search,
+            algorithm: ctx.config.local_search.algorithm(self.bound, self.index),
             grow: ctx.config.variation == Variation::Directed,
         };
         local_search(ctx.task, &self.subspace, bound, &limits, growth)

@@ -12,8 +12,12 @@
 //! genome converges to a subspace that holds a plan within a few generations.
 //!
 //! A member that found a plan keeps exactly that plan's non-critical actions as its genome
-//! ([`plan_genome`]); two such members' union is a subspace holding both plans, in which A*
-//! under f_global can only return a plan cheaper than both (plan recombination).
+//! ([`plan_genome`]). Half the plan-holders (odd positions) then explore around their plan:
+//! the offspring adds the actions applicable along the plan that it does not use
+//! ([`plan_neighbourhood`], [`around_plan`]), the one-step detours where a cheaper plan must
+//! leave it. The other half recombine with another plan-holder: the union is a subspace
+//! holding both plans (plan recombination). In both, A* under f_global can only return a plan
+//! cheaper than the parents'.
 
 use super::genome::ActionSpace;
 use super::guidance::relaxed_plan;
@@ -59,6 +63,46 @@ pub fn missing_actions(
     missing.sort_unstable();
     missing.dedup();
     missing
+}
+
+/// The plan's neighbourhood that `subspace` (ascending) lacks, ascending and distinct: the
+/// actions applicable in the states the plan passes through (s_I included, the goal state
+/// not) that the subspace does not hold. These are the one-step detours of the plan, where
+/// a cheaper plan must leave it (plan neighbourhood graph search, Nakhost & Müller 2010,
+/// restricted to actions instead of states).
+///
+/// ```
+/// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
+/// use plahx_core::plahx::{plan_neighbourhood, GrowthWorkspace};
+/// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
+/// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b c) (link b a)) (:goal (at c)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let go = |x: &str, y: &str| g.action_by_name(&format!("(go {x} {y})")).unwrap();
+/// let plan = [go("a", "b"), go("b", "c")];
+/// let mut used = plan.to_vec();
+/// used.sort_unstable();
+/// let view = SearchTask::new(&g);
+/// let mut all = GrowthWorkspace::new(&view);
+/// assert_eq!(plan_neighbourhood(&mut all, &used, &plan), vec![go("b", "a")]); // the detour
+/// ```
+pub fn plan_neighbourhood(
+    all_actions: &mut GrowthWorkspace,
+    subspace: &[u32],
+    plan: &[u32],
+) -> Vec<u32> {
+    let (view, successors, buffer) = all_actions.successors();
+    let mut state = view.initial_state();
+    let mut next = state.clone();
+    let mut out = Vec::new();
+    for &a in plan {
+        successors.applicable(view, &state, buffer);
+        out.extend(buffer.iter().filter(|b| subspace.binary_search(b).is_err()));
+        view.apply_into(a as usize, &state, &mut next);
+        std::mem::swap(&mut state, &mut next);
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 /// The view of every action that [`missing_actions`] explores, with its relaxed exploration
@@ -126,6 +170,29 @@ pub fn grown(space: &ActionSpace, genome: &[u32], wanted: &[u32]) -> Vec<u32> {
         child.drain(0..drop);
         child.truncate(space.max_len);
     }
+    child
+}
+
+/// A plan-holder's offspring that explores around its plan: the genome (the plan's actions)
+/// plus the non-critical actions of the plan's neighbourhood ([`plan_neighbourhood`]) it
+/// lacks. Over max_len the neighbourhood is cut, never the plan.
+///
+/// ```
+/// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
+/// use plahx_core::plahx::{around_plan, ActionSpace};
+/// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
+/// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c d e) (:init (at a) (link a b) (link b c) (link c d) (link d e) (link c b) (link d c)) (:goal (at e)))");
+/// let g = ground(&parse_task(&d, &p).unwrap().0);
+/// let space = ActionSpace::new(&g, 3);
+/// let pool = &space.pool;
+/// assert_eq!(around_plan(&space, &pool[0..2], &[pool[2], pool[3]]), pool[0..3].to_vec());
+/// ```
+pub fn around_plan(space: &ActionSpace, genome: &[u32], neighbourhood: &[u32]) -> Vec<u32> {
+    let mut child = genome.to_vec();
+    let new = neighbourhood
+        .iter()
+        .filter(|&&a| !space.is_critical(a) && !genome.contains(&a));
+    child.extend(new.take(space.max_len.saturating_sub(genome.len())));
     child
 }
 

@@ -11,7 +11,7 @@
 //! 3. report plans, apply and report this generation's conflicts, and send emigrants;
 //! 4. replace each member by its offspring (pairwise union, compatibility-guided sampling,
 //!    mutation; with `variation = "directed"`, failed members grow by their wanted actions
-//!    and plan-holders recombine their plans, see `growth.rs`).
+//!    and plan-holders explore around their plan or recombine it, see `growth.rs`).
 //!
 //! [`Island::evolve`] is [`Island::open`] (step 1 and the verdicts of step 2), the searches,
 //! and [`Island::close`] (the rest); a cluster worker may run some of the searches in another
@@ -28,7 +28,7 @@ use super::effort::Budgets;
 use super::error::PlahxError;
 use super::generation::{OpenGeneration, SearchJob, Verdict};
 use super::genome::ActionSpace;
-use super::growth::{grown, plan_genome};
+use super::growth::{around_plan, grown, plan_genome};
 use super::guidance::Guidance;
 use super::local::{Fitness, LocalResult};
 use super::memo::{subspace_key, Memo, MemoEntry};
@@ -480,6 +480,13 @@ impl Island {
                 if directed && !holds_plan && !me.wanted.is_empty() {
                     return Member {
                         genome: grown(&ctx.space, &me.genome, &me.wanted),
+                        fitness: me.fitness,
+                        wanted: Vec::new(),
+                    };
+                }
+                if directed && holds_plan && i % 2 == 1 && !me.wanted.is_empty() {
+                    return Member {
+                        genome: around_plan(&ctx.space, &me.genome, &me.wanted),
                         fitness: me.fitness,
                         wanted: Vec::new(),
                     };

@@ -1,11 +1,12 @@
 //! Local search inside one subspace A^(i) ∪ critical: A* + hFF pruned by f_global (the
-//! paper), or, with `local_search = "anytime"`, lazy GBFS + hFF with preferred operators
-//! while no plan exists yet; the precondition conflicts it observes; and, when asked, the
-//! actions a failed search's closest state is missing (`growth.rs`).
+//! paper), or lazy GBFS + hFF with preferred operators, bounded by f_global when there is
+//! one (`LocalSearch::algorithm` chooses); the precondition conflicts it observes; and, when
+//! asked, the actions a failed search's closest state is missing or a plan's neighbourhood
+//! (`growth.rs`).
 
-use super::config::LocalSearch;
+use super::config::LocalAlgorithm;
 use super::conflicts::ConflictEvent;
-use super::growth::{missing_actions, GrowthWorkspace};
+use super::growth::{missing_actions, plan_neighbourhood, GrowthWorkspace};
 use crate::ground::GroundTask;
 use crate::heuristic::FfHeuristic;
 use crate::search::{astar, gbfs, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
@@ -52,8 +53,9 @@ pub struct LocalResult {
     pub interrupted: bool,
     /// Precondition conflicts the search observed (empty when the recorder is off).
     pub events: Vec<ConflictEvent>,
-    /// For a failed search with [`LocalLimits::grow`]: the actions the relaxed plan from its
-    /// closest state needs and the subspace lacks, ascending.
+    /// With [`LocalLimits::grow`], ascending: for a failed search, the actions the relaxed
+    /// plan from its closest state needs and the subspace lacks; for a plan, the actions
+    /// applicable along it that the subspace lacks (the detours this search could not take).
     pub wanted: Vec<u32>,
 }
 
@@ -68,14 +70,15 @@ pub struct LocalLimits {
     pub cancel: Arc<AtomicBool>,
     /// Report the precondition conflicts met.
     pub observe_conflicts: bool,
-    /// The search algorithm.
-    pub algorithm: LocalSearch,
-    /// On failure, name the actions the closest state's relaxed plan is missing.
+    /// The search algorithm ([`LocalSearch::algorithm`](super::LocalSearch::algorithm)).
+    pub algorithm: LocalAlgorithm,
+    /// Name the actions a failed search's closest state is missing, or a plan's neighbourhood.
     pub grow: bool,
 }
 
 /// Searches `subspace` (global action indices, ascending) under `bound`: A* + hFF, or with
-/// [`LocalSearch::Anytime`] and no bound yet, lazy GBFS + hFF with preferred operators.
+/// [`LocalAlgorithm::Gbfs`], lazy GBFS + hFF with preferred operators that drops states with
+/// g + h ≥ `bound`.
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
@@ -104,7 +107,7 @@ pub fn local_search(
     let view = SearchTask::restricted(task, subspace);
     let mut h = FfHeuristic::new(&view);
     let observe_conflicts = limits.observe_conflicts;
-    let greedy = limits.algorithm == LocalSearch::Anytime && bound.get() == u32::MAX;
+    let greedy = limits.algorithm == LocalAlgorithm::Gbfs;
     let options = SearchOptions {
         limits: crate::search::Limits {
             expansions: Some(limits.expansions),
@@ -146,6 +149,8 @@ pub fn local_search(
             .map(Vec::as_slice)
             .collect();
         missing_actions(growth, subspace, &states)
+    } else if let (Some((steps, _)), true) = (&plan, limits.grow) {
+        plan_neighbourhood(growth, subspace, steps)
     } else {
         Vec::new()
     };

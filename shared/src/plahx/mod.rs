@@ -44,8 +44,8 @@ pub mod topology;
 
 pub use archipelago::{evolve_islands, island_sizes, Archipelago, LocalArchipelago};
 pub use config::{
-    BoundSharing, ConflictMode, Effort, FallbackSearch, LocalSearch, PlahxConfig, Seeding,
-    SubspaceLimit, Variation,
+    BoundSharing, ConflictMode, Effort, FallbackSearch, LocalAlgorithm, LocalSearch, PlahxConfig,
+    Seeding, SubspaceLimit, Variation,
 };
 pub use conflicts::{ConflictEvent, ConflictRecorder};
 pub use driver::{run, Driver, RunObserver};
@@ -53,7 +53,9 @@ pub use effort::Budgets;
 pub use error::{ErrorClass, PlahxError};
 pub use generation::{OpenGeneration, SearchJob, SearchOutcome};
 pub use genome::{weighted_sample, ActionSpace};
-pub use growth::{grown, missing_actions, plan_genome, GrowthWorkspace};
+pub use growth::{
+    around_plan, grown, missing_actions, plan_genome, plan_neighbourhood, GrowthWorkspace,
+};
 pub use guidance::{relaxed_plan, Guidance};
 pub use island::{needs_guidance, Island, IslandContext, Member};
 pub use local::{local_search, search_conflicts, Fitness, LocalLimits, LocalResult};

@@ -57,6 +57,10 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
     // The first state of lowest finite h (state 0 until one is finite).
     let mut closest: u32 = 0;
     let mut dead_ends: Vec<u32> = Vec::new();
+    // With a cost bound (f_global), states with g + h ≥ bound are dropped: bounded-cost
+    // greedy search, which may only return a plan cheaper than the bound.
+    let bound = || -> u32 { options.bound.as_ref().map_or(u32::MAX, |b| b.get()) };
+    let mut pruned_any = false;
     let finish = |outcome: Outcome,
                   stats: SearchStats,
                   registry: &StateRegistry,
@@ -111,6 +115,10 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                         dead_ends.push(id);
                     }
                 }
+                Some(hv) if g.saturating_add(hv) >= bound() => {
+                    stats.pruned_by_bound += 1;
+                    pruned_any = true;
+                }
                 Some(hv) => {
                     if stats.min_h.is_none_or(|m| hv < m) {
                         stats.min_h = Some(hv);
@@ -118,6 +126,9 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                     }
                     if task.is_goal(&current) {
                         let plan = extract_plan(task, &parent, &op, id);
+                        if let Some(b) = &options.bound {
+                            b.offer(g);
+                        }
                         return finish(
                             Outcome::Solved { plan, cost: g },
                             stats,
@@ -170,14 +181,12 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
         // Pop the next entry from the less-used non-empty list.
         let choice = match (lists[0].is_empty(), lists[1].is_empty()) {
             (true, true) => {
-                return finish(
-                    Outcome::Exhausted,
-                    stats,
-                    &registry,
-                    &trace,
-                    closest,
-                    &dead_ends,
-                )
+                let outcome = if pruned_any {
+                    Outcome::BoundExhausted
+                } else {
+                    Outcome::Exhausted
+                };
+                return finish(outcome, stats, &registry, &trace, closest, &dead_ends);
             }
             (false, true) => 0,
             (true, false) => 1,

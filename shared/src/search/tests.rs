@@ -69,6 +69,42 @@ fn the_bound_prunes_and_is_lowered_by_a_plan() {
 }
 
 #[test]
+fn bounded_gbfs_returns_only_plans_cheaper_than_the_bound() {
+    let g = ring(10);
+    let view = SearchTask::new(&g);
+    let greedy = |bound: Option<SharedBound>| {
+        let mut h = HeuristicKind::Ff.build(&view);
+        let options = SearchOptions {
+            bound,
+            preferred_operators: true,
+            ..Default::default()
+        };
+        gbfs(&view, h.as_mut(), &options)
+    };
+    assert!(matches!(
+        greedy(None).outcome,
+        Outcome::Solved { cost: 5, .. }
+    ));
+    let tight = SharedBound::new(5);
+    let r = greedy(Some(tight.clone()));
+    assert_eq!(
+        r.outcome,
+        Outcome::BoundExhausted,
+        "not Exhausted: the task has plans"
+    );
+    assert!(r.stats.pruned_by_bound > 0);
+    assert_eq!(tight.get(), 5);
+    let loose = SharedBound::new(6);
+    let r = greedy(Some(loose.clone()));
+    assert!(
+        matches!(r.outcome, Outcome::Solved { cost: 5, .. }),
+        "{:?}",
+        r.outcome
+    );
+    assert_eq!(loose.get(), 5, "the plan lowered the bound");
+}
+
+#[test]
 fn a_restricted_view_searches_only_its_actions() {
     let g = ring(10);
     // Only the clockwise steps: still a plan of 5.
