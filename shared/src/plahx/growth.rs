@@ -13,9 +13,9 @@
 //!
 //! A member that found a plan keeps exactly that plan's non-critical actions as its genome
 //! ([`plan_genome`]). Half the plan-holders (odd positions) then explore around their plan:
-//! the offspring adds the actions applicable along the plan that it does not use
-//! ([`plan_neighbourhood`], [`around_plan`]), the one-step detours where a cheaper plan must
-//! leave it. The other half recombine with another plan-holder: the union is a subspace
+//! the offspring adds the actions applicable along the plan that the subspace it was found
+//! in lacks ([`plan_neighbourhood`], [`around_plan`]), the one-step detours where a cheaper
+//! plan must leave it. The other half recombine with another plan-holder: the union is a subspace
 //! holding both plans (plan recombination). In both, A* under f_global can only return a plan
 //! cheaper than the parents'.
 

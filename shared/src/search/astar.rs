@@ -71,7 +71,8 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     parent.push(0);
     op.push(u32::MAX);
     closed.push(false);
-    // The first state of lowest finite h (state 0 until one is finite).
+    // The state of lowest finite h, the deepest of them on a plateau (state 0 until one is
+    // finite).
     let mut closest: u32 = 0;
     let mut dead_ends: Vec<u32> = Vec::new();
     let finish = |outcome: Outcome,
@@ -184,7 +185,9 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
                     }
                     Some(hv) => {
                         h_of.push(hv);
-                        if stats.min_h.is_none_or(|m| hv < m) {
+                        if stats.min_h.is_none_or(|m| hv < m)
+                            || (stats.min_h == Some(hv) && new_g > g_of[closest as usize])
+                        {
                             stats.min_h = Some(hv);
                             closest = sid;
                         }

@@ -54,7 +54,8 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
     let mut seq: u64 = 0;
     let mut best_h = u32::MAX;
 
-    // The first state of lowest finite h (state 0 until one is finite).
+    // The state of lowest finite h, the deepest of them on a plateau (state 0 until one is
+    // finite): where the search got furthest, whose missing successors growth reads.
     let mut closest: u32 = 0;
     let mut dead_ends: Vec<u32> = Vec::new();
     // With a cost bound (f_global), states with g + h ≥ bound are dropped: bounded-cost
@@ -120,7 +121,9 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                     pruned_any = true;
                 }
                 Some(hv) => {
-                    if stats.min_h.is_none_or(|m| hv < m) {
+                    if stats.min_h.is_none_or(|m| hv < m)
+                        || (stats.min_h == Some(hv) && g > g_of[closest as usize])
+                    {
                         stats.min_h = Some(hv);
                         closest = id;
                     }

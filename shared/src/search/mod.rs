@@ -136,9 +136,11 @@ pub struct SearchResult {
     /// Global indices of the actions that generated an expanded state, ascending (only with
     /// [`SearchOptions::record_expanded_ops`]).
     pub expanded_ops: Vec<u32>,
-    /// The first evaluated state of lowest finite h (the initial state if none was finite),
-    /// packed (only with [`SearchOptions::keep_closest`]): where a failed search got closest
-    /// to the goal.
+    /// The evaluated state of lowest finite h, of greatest g among those (the first of them
+    /// at equal g; the initial state if no h was finite), packed (only with
+    /// [`SearchOptions::keep_closest`]): where a failed search got closest to the goal, and
+    /// on a plateau of h (Hanoi's hFF never falls below h(s_I) in a subspace) furthest
+    /// from s_I.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub closest: Option<Vec<u64>>,
     /// The first [`DEAD_END_SAMPLE`] dead ends the heuristic reported, packed (only with
