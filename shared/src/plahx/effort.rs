@@ -10,7 +10,8 @@
 //! budget is small: a base, a few expansions per step of the relaxed plan of s_I and per two
 //! actions of |A|, capped by `local_expansions`. Polishing gets one local budget (a cheap
 //! attempt; the population's A* under f_global improves plans instead). The population
-//! budget stays as configured. DESIGN.md ("PLAHX at scale") gives the measurements behind
+//! budget is the configured one per [`MEMBERS_PER_POPULATION_BUDGET`] members, so that a
+//! larger population gets as many generations, not fewer. DESIGN.md ("PLAHX at scale") gives the measurements behind
 //! the factors.
 
 use super::config::{Effort, PlahxConfig};
@@ -26,6 +27,9 @@ pub const ACTIONS_PER_EXPANSION: u64 = 2;
 /// every successor (about ten hFF calls on the IPC sets) where a lazy GBFS expansion makes
 /// one, and the A* searches under f_global dominated the run time after the first plan.
 pub const IMPROVE_DIVISOR: u64 = 2;
+/// `population_expansions` is meant for this many members (the paper's N_pop); with
+/// scaled effort a larger population gets it once per this many members, rounded up.
+pub const MEMBERS_PER_POPULATION_BUDGET: u64 = 20;
 /// Local budgets the polishing search gets.
 pub const POLISH_PER_LOCAL: u64 = 1;
 
@@ -54,6 +58,9 @@ impl Budgets {
     /// assert_eq!(scaled.local, 500 + 600 + 500);
     /// let huge = Budgets::new(&PlahxConfig::default(), &guide, 100_000);
     /// assert_eq!(huge.local, 10_000); // capped by local_expansions
+    /// assert_eq!(scaled.population, 200_000);
+    /// let crowd = PlahxConfig { population: 80, ..PlahxConfig::default() };
+    /// assert_eq!(Budgets::new(&crowd, &guide, 1000).population, 800_000);
     /// assert_eq!(scaled.local_under(u32::MAX), scaled.local); // no plan yet
     /// assert_eq!(scaled.local_under(40), scaled.local / 2); // improving under f_global = 40
     /// ```
@@ -76,7 +83,11 @@ impl Budgets {
         Budgets {
             local,
             improve: (local / IMPROVE_DIVISOR).max(1),
-            population: fixed.population,
+            population: fixed.population.saturating_mul(
+                (config.population as u64)
+                    .div_ceil(MEMBERS_PER_POPULATION_BUDGET)
+                    .max(1),
+            ),
             polish: fixed.polish.min(POLISH_PER_LOCAL.saturating_mul(local)),
         }
     }
