@@ -158,12 +158,7 @@ impl<'v> GrowthWorkspace<'v> {
 /// ```
 pub fn grown(space: &ActionSpace, genome: &[u32], wanted: &[u32]) -> Vec<u32> {
     let mut child: Vec<u32> = genome.to_vec();
-    let new: Vec<u32> = wanted
-        .iter()
-        .copied()
-        .filter(|&a| !space.is_critical(a) && !genome.contains(&a))
-        .collect();
-    child.extend(&new);
+    child.extend(additions(space, genome, wanted));
     if child.len() > space.max_len {
         let excess = child.len() - space.max_len;
         let drop = excess.min(genome.len());
@@ -189,11 +184,22 @@ pub fn grown(space: &ActionSpace, genome: &[u32], wanted: &[u32]) -> Vec<u32> {
 /// ```
 pub fn around_plan(space: &ActionSpace, genome: &[u32], neighbourhood: &[u32]) -> Vec<u32> {
     let mut child = genome.to_vec();
-    let new = neighbourhood
-        .iter()
-        .filter(|&&a| !space.is_critical(a) && !genome.contains(&a));
-    child.extend(new.take(space.max_len.saturating_sub(genome.len())));
+    let room = space.max_len.saturating_sub(genome.len());
+    child.extend(additions(space, genome, neighbourhood).take(room));
     child
+}
+
+/// The actions of `wanted` a genome may gain: not critical (in every subspace already) and
+/// not in `genome`.
+fn additions<'a>(
+    space: &'a ActionSpace,
+    genome: &'a [u32],
+    wanted: &'a [u32],
+) -> impl Iterator<Item = u32> + 'a {
+    wanted
+        .iter()
+        .copied()
+        .filter(|&a| !space.is_critical(a) && !genome.contains(&a))
 }
 
 /// The genome that stands for a plan: its non-critical actions in plan order, without

@@ -141,18 +141,18 @@ pub fn local_search(
         r.outcome,
         Outcome::Cancelled | Outcome::Limit(crate::search::LimitKind::Time)
     );
-    let wanted = if plan.is_none() && !interrupted && limits.grow {
-        let states: Vec<&[u64]> = r
-            .closest
-            .iter()
-            .chain(&r.dead_ends)
-            .map(Vec::as_slice)
-            .collect();
-        missing_actions(growth, subspace, &states)
-    } else if let (Some((steps, _)), true) = (&plan, limits.grow) {
-        plan_neighbourhood(growth, subspace, steps)
-    } else {
-        Vec::new()
+    let wanted = match &plan {
+        _ if !limits.grow || interrupted => Vec::new(),
+        Some((steps, _)) => plan_neighbourhood(growth, subspace, steps),
+        None => {
+            let states: Vec<&[u64]> = r
+                .closest
+                .iter()
+                .chain(&r.dead_ends)
+                .map(Vec::as_slice)
+                .collect();
+            missing_actions(growth, subspace, &states)
+        }
     };
     let fitness = Fitness {
         unsolved: plan.is_none(),

@@ -185,9 +185,7 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
                     }
                     Some(hv) => {
                         h_of.push(hv);
-                        if stats.min_h.is_none_or(|m| hv < m)
-                            || (stats.min_h == Some(hv) && new_g > g_of[closest as usize])
-                        {
+                        if super::is_closer(hv, new_g, stats.min_h, g_of[closest as usize]) {
                             stats.min_h = Some(hv);
                             closest = sid;
                         }

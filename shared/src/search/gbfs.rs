@@ -121,9 +121,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                     pruned_any = true;
                 }
                 Some(hv) => {
-                    if stats.min_h.is_none_or(|m| hv < m)
-                        || (stats.min_h == Some(hv) && g > g_of[closest as usize])
-                    {
+                    if super::is_closer(hv, g, stats.min_h, g_of[closest as usize]) {
                         stats.min_h = Some(hv);
                         closest = id;
                     }

@@ -150,6 +150,17 @@ pub struct SearchResult {
     pub dead_ends: Vec<Vec<u64>>,
 }
 
+/// Whether a state of heuristic value `h` at depth `g` replaces the closest state so far
+/// (lowest h `min_h`, at depth `closest_g`): lower h, or equal h deeper
+/// ([`SearchResult::closest`]).
+#[inline]
+pub(crate) fn is_closer(h: u32, g: u32, min_h: Option<u32>, closest_g: u32) -> bool {
+    match min_h {
+        None => true,
+        Some(m) => h < m || (h == m && g > closest_g),
+    }
+}
+
 /// How many dead ends [`SearchOptions::keep_closest`] keeps.
 pub const DEAD_END_SAMPLE: usize = 8;
 
