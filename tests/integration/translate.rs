@@ -273,10 +273,13 @@ fn solve_with_the_small_embedded_default_reports_its_failure_class() {
     };
     let tmp = tempfile::tempdir().unwrap();
     let inst = instance(Domain::Blocks);
-    // Small on purpose: one demonstration and a 64-token cap keep this to seconds.
+    // Small on purpose: one demonstration and a 64-token cap keep this to seconds. The
+    // wall-clock cap is out of reach, because what is asserted is the outcome, not the time,
+    // and the other tests load the machine.
     let o = plahx_in(tmp.path())
         .args(["solve", "--domain", "blocks", "--json", "--no-cache"])
         .args(["--shots", "1", "--max-tokens", "64", "--context", "2048"])
+        .args(["--llm-timeout", "3600"])
         .arg("--model-path")
         .arg(&model)
         .arg(inst.task.file_text())

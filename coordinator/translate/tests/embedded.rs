@@ -10,7 +10,19 @@ use plahx_translate::demos::train_split;
 use plahx_translate::{
     models, BackendKind, OutcomeClass, TargetDomain, TranslateConfig, TranslateRequest, Translator,
 };
-use std::sync::OnceLock;
+use std::sync::{Mutex, MutexGuard, OnceLock};
+
+/// llama.cpp's worker threads spin while they wait for each other, so two contexts decoding
+/// at once on a 2-core machine slow each other twenty-fold (measured: 6 s alone, over 120 s
+/// side by side). The tests here therefore take turns, as translations in one process do.
+fn exclusive() -> MutexGuard<'static, ()> {
+    static TURN: Mutex<()> = Mutex::new(());
+    TURN.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The wall-clock cap of these tests: what they assert is the text, never the time, so the
+/// cap only guards against a hang.
+const NO_CLOCK: f64 = 3600.0;
 
 fn model() -> Option<std::path::PathBuf> {
     let p = std::env::var_os("PLAHX_TEST_MODEL")
@@ -40,6 +52,7 @@ fn translator() -> Option<&'static Translator> {
                 shots: 1,
                 max_tokens: 48,
                 context: 2048,
+                llm_timeout: NO_CLOCK,
                 ..TranslateConfig::default()
             })
             .unwrap(),
@@ -67,6 +80,7 @@ fn run(t: &Translator, grammar: bool) -> plahx_translate::Translation {
 
 #[test]
 fn grammar_decoding_writes_the_z_layout_and_the_prefix_is_reused() {
+    let _turn = exclusive();
     let Some(t) = translator() else { return };
     let a = run(t, true);
     let first = &a.attempts[0];
@@ -101,6 +115,7 @@ fn grammar_decoding_writes_the_z_layout_and_the_prefix_is_reused() {
 /// here under a grammar the model's own first choice breaks.
 #[test]
 fn greedy_grammar_decoding_picks_what_filtering_first_picks() {
+    let _turn = exclusive();
     let Some(path) = model() else { return };
     let model = Model::load(&path).unwrap();
     let grammar = r#"root ::= "(" [a-z]+ " " [0-9]+ ")" (" (" [a-z]+ ")")*"#;
@@ -140,6 +155,7 @@ fn decode(model: &Model, grammar: Option<&str>, temperature: f32) -> String {
 
 #[test]
 fn the_context_budget_is_measured_with_the_models_tokenizer() {
+    let _turn = exclusive();
     let Some(path) = model() else { return };
     // ℓ_max below the 6-shot prompt's length: overflow, classified, no generation.
     let t = Translator::new(TranslateConfig {
@@ -148,6 +164,7 @@ fn the_context_budget_is_measured_with_the_models_tokenizer() {
         cache: false,
         context: 300,
         max_tokens: 16,
+        llm_timeout: NO_CLOCK,
         ..TranslateConfig::default()
     })
     .unwrap();
@@ -162,6 +179,7 @@ fn the_context_budget_is_measured_with_the_models_tokenizer() {
 
 #[test]
 fn a_tiny_token_cap_truncates_into_a_syntax_error() {
+    let _turn = exclusive();
     let Some(path) = model() else { return };
     let t = Translator::new(TranslateConfig {
         llm: BackendKind::Embedded,
@@ -170,6 +188,7 @@ fn a_tiny_token_cap_truncates_into_a_syntax_error() {
         shots: 1,
         max_tokens: 4,
         context: 2048,
+        llm_timeout: NO_CLOCK,
         ..TranslateConfig::default()
     })
     .unwrap();

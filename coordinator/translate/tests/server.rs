@@ -105,8 +105,9 @@ fn a_real_server_answers_under_the_grammar_with_usage_and_its_own_tokenizer() {
         cache: false,
         shots: 1,
         max_tokens: 48,
-        // Generous: a loaded 2-core machine serves slowly; a timeout would be a finding, not a bug.
-        llm_timeout: 300.0,
+        // Out of reach: what is asserted is the answer, not the time, and a loaded 2-core
+        // machine serves slowly.
+        llm_timeout: 3600.0,
         ..TranslateConfig::default()
     })
     .unwrap();
