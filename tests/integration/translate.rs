@@ -47,6 +47,13 @@ fn canonical(z: &Abstraction) -> Vec<Vec<String>> {
     ]
 }
 
+/// llama.cpp's worker threads spin while they wait for each other: two embedded runs side by
+/// side on 2 cores slow each other many times over, so the tests that load the model take turns.
+fn model_turn() -> std::sync::MutexGuard<'static, ()> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    TURN.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -271,6 +278,7 @@ fn solve_with_the_small_embedded_default_reports_its_failure_class() {
     let Some(model) = default_model() else {
         return common::skip("the default model is not fetched (run `plahx model fetch`)");
     };
+    let _turn = model_turn();
     let tmp = tempfile::tempdir().unwrap();
     let inst = instance(Domain::Blocks);
     // Small on purpose: one demonstration and a 64-token cap keep this to seconds. The
@@ -363,4 +371,81 @@ fn bench_translate_with_the_oracle_writes_its_tables_and_figures() {
     assert!(svg.contains("<svg") && svg.contains("success"), "{svg}");
     let png = std::fs::read(out.join("fig2_outcomes.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// Ctrl-C in the middle of a sweep keeps what is done: `results.jsonl` holds every finished
+/// task (written as each was made), the tables are drawn from them, the README says the run
+/// was interrupted, and the exit code is 130.
+#[test]
+fn an_interrupted_bench_translate_keeps_the_finished_tasks() {
+    if !cfg!(feature = "embedded") {
+        return common::skip("built without the `embedded` feature");
+    }
+    let Some(model) = default_model() else {
+        return common::skip("the default model is not fetched (run `plahx model fetch`)");
+    };
+    let _turn = model_turn();
+    let tmp = tempfile::tempdir().unwrap();
+    let bench = tmp.path().join("bench-blocks");
+    let o = plahx_in(tmp.path())
+        .args([
+            "bench", "generate", "--domain", "blocks", "--count", "4", "--out",
+        ])
+        .arg(&bench)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = tmp.path().join("tr");
+    let tasks = 8; // 4 instances, grammar on and off
+    let mut child = plahx_in(tmp.path())
+        .args(["bench", "translate", "--methods", "plahx", "--count", "4"])
+        .args(["--grammar", "on,off", "--k-sweep", "0", "--speed", "0"])
+        .args(["--shots", "1", "--max-tokens", "64", "--context", "2048"])
+        .args(["--llm-timeout", "3600", "--model-path"])
+        .arg(&model)
+        .arg("--bench")
+        .arg(&bench)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let journal = out.join("results.jsonl");
+    let first_line = || std::fs::read_to_string(&journal).is_ok_and(|t| t.contains('\n'));
+    // Only a guard against a hang: the first task takes seconds.
+    let patience = std::time::Instant::now() + std::time::Duration::from_secs(900);
+    while !first_line() {
+        assert!(
+            std::time::Instant::now() < patience,
+            "no record was written"
+        );
+        assert!(child.try_wait().unwrap().is_none(), "the sweep ended early");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // SAFETY: the child is alive (checked above) and is our own process.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(code(&o), 130, "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&journal)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("each record is one whole JSON line"))
+        .collect();
+    assert!(
+        !lines.is_empty() && lines.len() < tasks,
+        "{} records",
+        lines.len()
+    );
+    assert!(lines
+        .iter()
+        .all(|r| r["method"].as_str().unwrap().starts_with("plahx")));
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(readme.contains("Interrupted"), "{readme}");
+    let with_grammar = lines.iter().filter(|r| r["method"] == "plahx").count();
+    let table = std::fs::read_to_string(out.join("table1_success.md")).unwrap();
+    assert!(
+        table.contains(&format!("| blocks | {with_grammar} |")),
+        "the table counts the finished tasks: {table}"
+    );
 }

@@ -39,7 +39,10 @@ use serde::Serialize;
 use serde_json::Value;
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 #[derive(Args, Debug)]
@@ -135,6 +138,44 @@ struct Record {
     drift: Option<f64>,
     /// Facts the checker completed (fewer-facts mode), over every round.
     completed_facts: usize,
+}
+
+/// `results.jsonl` as the run goes: each record is written and flushed when it is made, so a
+/// long sweep can be followed with `tail -f`, and an interrupted one keeps every finished task
+/// (the completion cache then lets a rerun replay them instead of asking the model again).
+struct Journal {
+    file: std::fs::File,
+    path: PathBuf,
+    records: Vec<Record>,
+    cancel: Arc<AtomicBool>,
+}
+
+/// What a method run returns once Ctrl-C was seen: the tables are then written from the
+/// records so far.
+const INTERRUPTED: &str = "interrupted";
+
+impl Journal {
+    fn create(path: PathBuf, cancel: Arc<AtomicBool>) -> Result<Journal, String> {
+        let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(Journal {
+            file,
+            path,
+            records: Vec::new(),
+            cancel,
+        })
+    }
+
+    /// Keeps `r`, unless Ctrl-C came while it was made: a Fast Downward run killed by the
+    /// same signal would have made it look like a failure of the method.
+    fn push(&mut self, r: Record) -> Result<(), String> {
+        if self.cancel.load(Ordering::SeqCst) {
+            return Err(INTERRUPTED.into());
+        }
+        let line = serde_json::to_string(&r).expect("records serialise");
+        writeln!(self.file, "{line}").map_err(|e| format!("{}: {e}", self.path.display()))?;
+        self.records.push(r);
+        Ok(())
+    }
 }
 
 fn read_index(dir: &Path, count: usize) -> Result<Bench, String> {
@@ -286,10 +327,10 @@ fn run_plahx(
     (grammar, fewer): (bool, bool),
     judge: &mut PlahxJudge,
     oracle: bool,
-) -> Result<Vec<Record>, String> {
+    journal: &mut Journal,
+) -> Result<usize, String> {
     let method = &plahx_method(grammar, fewer);
-    let mut out = Vec::new();
-    for inst in &bench.instances {
+    for (done, inst) in (1..).zip(&bench.instances) {
         let started = Instant::now();
         let planner = judge.planner.clone();
         let mut verifier = |task: &LiftedTask| -> Result<(), String> {
@@ -312,7 +353,7 @@ fn run_plahx(
             .map_err(|e| e.to_string())?;
         let first = judge.judge(&bench.domain, &tr.attempts[0], inst);
         let last = judge.judge(&bench.domain, tr.attempts.last().expect("one round"), inst);
-        out.push(record(
+        journal.push(record(
             &bench.domain,
             method,
             inst,
@@ -322,16 +363,16 @@ fn run_plahx(
             tr.failure.as_ref().map(Failure::to_string),
             started.elapsed().as_secs_f64(),
             None,
-        ));
+        ))?;
         progress(
             method,
             &bench.domain.name,
-            out.len(),
+            done,
             bench.instances.len(),
             last,
         );
     }
-    Ok(out)
+    Ok(bench.instances.len())
 }
 
 /// `plahx`, `plahx-nogrammar`, `plahx-fewer`, `plahx-nogrammar-fewer`.
@@ -394,9 +435,10 @@ fn run_llm_p(
     methods: &[String],
     timeout: f64,
     oracle: bool,
-) -> Result<Vec<Record>, String> {
-    let mut out = Vec::new();
-    for inst in &bench.instances {
+    journal: &mut Journal,
+) -> Result<usize, String> {
+    let mut records = 0;
+    for (done, inst) in (1..).zip(&bench.instances) {
         let started = Instant::now();
         let tr = baselines::translate_llm_p(
             t,
@@ -407,6 +449,7 @@ fn run_llm_p(
         )
         .map_err(|e| e.to_string())?;
         let secs = started.elapsed().as_secs_f64();
+        let mut class = OutcomeClass::SyntaxError;
         for (method, config) in [
             ("llm-p-fd", "fd-lama-first"),
             ("llm-p-ff", "fd-lazy-greedy-ff-pref"),
@@ -415,7 +458,7 @@ fn run_llm_p(
                 continue;
             }
             let started = Instant::now();
-            let class = match (&tr.failure, &tr.task) {
+            class = match (&tr.failure, &tr.task) {
                 (Some(f), _) => f.class,
                 (None, Some(task)) => {
                     let text = tr.problem_text.clone().unwrap_or_default();
@@ -429,7 +472,7 @@ fn run_llm_p(
                 }
                 (None, None) => OutcomeClass::SyntaxError,
             };
-            out.push(record(
+            journal.push(record(
                 &bench.domain,
                 method,
                 inst,
@@ -439,17 +482,18 @@ fn run_llm_p(
                 tr.failure.as_ref().map(Failure::to_string),
                 secs + started.elapsed().as_secs_f64(),
                 None,
-            ));
+            ))?;
+            records += 1;
         }
         progress(
             "llm-p",
             &bench.domain.name,
-            out.len() / 2,
+            done,
             bench.instances.len(),
-            out.last().map_or(OutcomeClass::SyntaxError, |r| r.class),
+            class,
         );
     }
-    Ok(out)
+    Ok(records)
 }
 
 fn run_isr(
@@ -459,15 +503,15 @@ fn run_isr(
     fd: &FastDownward,
     timeout: f64,
     oracle: bool,
-) -> Result<Vec<Record>, String> {
+    journal: &mut Journal,
+) -> Result<usize, String> {
     let theta: Vec<(String, Vec<String>)> = bench
         .instances
         .iter()
         .take(20)
         .map(|i| (i.problem.clone(), i.optimal_plan.clone()))
         .collect();
-    let mut out = Vec::new();
-    for inst in &bench.instances {
+    for (done, inst) in (1..).zip(&bench.instances) {
         let started = Instant::now();
         let mut plan: Option<Vec<String>> = None;
         let mut fd_error = None;
@@ -530,7 +574,7 @@ fn run_isr(
         };
         // The first round's class is final only when it was not refined.
         let first = if tr.attempts.len() == 1 { class } else { first };
-        out.push(record(
+        journal.push(record(
             &bench.domain,
             "isr-llm",
             inst,
@@ -540,16 +584,16 @@ fn run_isr(
             tr.failure.as_ref().map(Failure::to_string),
             started.elapsed().as_secs_f64(),
             d,
-        ));
+        ))?;
         progress(
             "isr-llm",
             &bench.domain.name,
-            out.len(),
+            done,
             bench.instances.len(),
             class,
         );
     }
-    Ok(out)
+    Ok(bench.instances.len())
 }
 
 fn pct(n: usize, d: usize) -> String {
@@ -618,10 +662,16 @@ fn table1(records: &[Record], repair: bool) -> String {
                 .filter(|r| r.method == m && (d == "total" || &r.domain == d))
                 .collect()
         };
-        let n = sel(&methods[0]).len();
+        // An interrupted sweep has fewer tasks for its last method: such a cell says how many.
+        let n = methods.iter().map(|m| sel(m).len()).max().unwrap_or(0);
         let _ = write!(s, "| {d} | {n} |");
         for m in &methods {
             let v = sel(m);
+            let of = if v.len() == n {
+                String::new()
+            } else {
+                format!(" (of {})", v.len())
+            };
             let first = v
                 .iter()
                 .filter(|r| r.first_shot == OutcomeClass::Success)
@@ -631,9 +681,9 @@ fn table1(records: &[Record], repair: bool) -> String {
                 .filter(|r| r.class == OutcomeClass::Success)
                 .count();
             if repair && m != "llm-p-fd" && m != "llm-p-ff" {
-                let _ = write!(s, " {} / {} |", pct(first, v.len()), pct(last, v.len()));
+                let _ = write!(s, " {} / {}{of} |", pct(first, v.len()), pct(last, v.len()));
             } else {
-                let _ = write!(s, " {} |", pct(last, v.len()));
+                let _ = write!(s, " {}{of} |", pct(last, v.len()));
             }
         }
         s.push('\n');
@@ -903,7 +953,7 @@ fn cache_run(a: &TranslateBenchArgs, bench: &Bench, n: usize) -> Result<String, 
 
 pub fn run(a: TranslateBenchArgs) -> Exit {
     match run_inner(&a) {
-        Ok(()) => Exit::Success,
+        Ok(exit) => exit,
         Err(e) => {
             eprintln!("error: {e}");
             Exit::Failure
@@ -911,7 +961,7 @@ pub fn run(a: TranslateBenchArgs) -> Exit {
     }
 }
 
-fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
+fn run_inner(a: &TranslateBenchArgs) -> Result<Exit, String> {
     for m in &a.methods {
         if !["plahx", "llm-p-fd", "llm-p-ff", "isr-llm"].contains(&m.as_str()) {
             return Err(format!(
@@ -930,7 +980,8 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
     let oracle = backend == BackendKind::Oracle;
     let repair = config.repair > 0;
     let mut translator = Translator::new(config).map_err(|e| e.to_string())?;
-    translator.set_cancel(crate::cli::interrupt_flag());
+    let cancel = crate::cli::interrupt_flag();
+    translator.set_cancel(cancel.clone());
     let needs_fd = a.methods.iter().any(|m| m != "plahx");
     let fd = if needs_fd {
         let fd = fast_downward(&a.fast_downward)?;
@@ -940,9 +991,10 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
         None
     };
     let started = Instant::now();
-    let mut records = Vec::new();
+    let mut journal = Journal::create(a.out.join("results.jsonl"), cancel.clone())?;
     let mut timing = String::new();
-    for b in &benches {
+    let mut interrupted = false;
+    'benches: for b in &benches {
         let exclude: HashSet<String> = b.instances.iter().map(|i| i.z.to_string()).collect();
         let shots = translator
             .demonstrations(&b.domain, &exclude)
@@ -964,53 +1016,61 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
             },
             memo: HashMap::new(),
         };
-        let mut run = |name: &str,
-                       f: &mut dyn FnMut() -> Result<Vec<Record>, String>|
-         -> Result<(), String> {
+        type MethodRun<'r> = dyn FnMut(&mut Journal) -> Result<usize, String> + 'r;
+        let mut run = |name: &str, f: &mut MethodRun| -> Result<(), String> {
             let t = Instant::now();
-            let r = f()?;
+            let made = f(&mut journal)?;
             let _ = writeln!(
                 timing,
-                "| {} | {name} | {} | {:.1} |",
+                "| {} | {name} | {made} | {:.1} |",
                 b.domain.name,
-                r.len(),
                 t.elapsed().as_secs_f64()
             );
-            records.extend(r);
             Ok(())
         };
+        // After the first error no further method runs; Ctrl-C ends the sweep with tables.
+        let mut outcome = Ok(());
         if a.methods.iter().any(|m| m == "plahx") {
             for &g in &switch_values("grammar", &a.grammar)? {
                 for &f in &switch_values("fewer-facts-runs", &a.fewer_facts_runs)? {
-                    run(&plahx_method(g, f), &mut || {
-                        run_plahx(&translator, b, &shots, (g, f), &mut judge, oracle)
-                    })?;
+                    outcome = outcome.and_then(|()| {
+                        run(&plahx_method(g, f), &mut |j| {
+                            run_plahx(&translator, b, &shots, (g, f), &mut judge, oracle, j)
+                        })
+                    });
                 }
             }
         }
         if let Some(fd) = &fd {
             if a.methods.iter().any(|m| m.starts_with("llm-p")) {
-                run("llm-p", &mut || {
-                    run_llm_p(&translator, b, &shots, fd, &a.methods, a.fd_timeout, oracle)
-                })?;
+                outcome = outcome.and_then(|()| {
+                    run("llm-p", &mut |j| {
+                        let m = &a.methods;
+                        run_llm_p(&translator, b, &shots, fd, m, a.fd_timeout, oracle, j)
+                    })
+                });
             }
             if a.methods.iter().any(|m| m == "isr-llm") {
-                run("isr-llm", &mut || {
-                    run_isr(&translator, b, &shots, fd, a.fd_timeout, oracle)
-                })?;
+                outcome = outcome.and_then(|()| {
+                    run("isr-llm", &mut |j| {
+                        run_isr(&translator, b, &shots, fd, a.fd_timeout, oracle, j)
+                    })
+                });
             }
         }
+        match outcome {
+            Err(_) if cancel.load(Ordering::SeqCst) => {
+                interrupted = true;
+                break 'benches;
+            }
+            other => other?,
+        }
     }
+    let records = std::mem::take(&mut journal.records);
     let total_s = started.elapsed().as_secs_f64();
-    let mut jsonl = String::new();
-    for r in &records {
-        jsonl.push_str(&serde_json::to_string(r).expect("records serialise"));
-        jsonl.push('\n');
-    }
     let write = |name: &str, text: &str| -> Result<(), String> {
         std::fs::write(a.out.join(name), text).map_err(|e| format!("{name}: {e}"))
     };
-    write("results.jsonl", &jsonl)?;
     write("table1_success.md", &table1(&records, repair))?;
     write("table2_tokens.md", &table2(&records))?;
     let (f2md, bars) = fig2(&records);
@@ -1022,7 +1082,7 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
         &bars,
         &a.out.join("fig2_outcomes"),
     )?;
-    if a.k_sweep > 0 && !oracle {
+    if a.k_sweep > 0 && !oracle && !interrupted {
         let (md, figure) = k_sweep(&translator, &benches, a.k_sweep)?;
         write("tokens_vs_k.md", &md)?;
         if let Some(figure) = figure {
@@ -1034,7 +1094,7 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
         translator.model_id(),
         speed_of(&records)
     );
-    if a.speed > 0 && backend == BackendKind::Embedded {
+    if a.speed > 0 && backend == BackendKind::Embedded && !interrupted {
         if let Some(b) = benches
             .iter()
             .find(|b| b.domain.name == "blocks")
@@ -1045,7 +1105,7 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
             speed.push_str(&speed_run(a, b, a.speed)?);
         }
     }
-    if a.cache_check > 0 {
+    if a.cache_check > 0 && !interrupted {
         if let Some(b) = benches
             .iter()
             .find(|b| b.domain.name == "blocks")
@@ -1060,8 +1120,13 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
     write(
         "README.md",
         &format!(
-            "# plahx bench translate\n\n```sh\n{}\n```\n\nFiles: table1_success.md, table2_tokens.md, fig2_outcomes.md/.svg/.png, tokens_vs_k.md/.svg/.png, speed.md, results.jsonl (one line per method × instance).\n",
-            cmdline.join(" ")
+            "# plahx bench translate\n\n```sh\n{}\n```\n\n{}Files: table1_success.md, table2_tokens.md, fig2_outcomes.md/.svg/.png, tokens_vs_k.md/.svg/.png, speed.md, results.jsonl (one line per method × instance).\n",
+            cmdline.join(" "),
+            if interrupted {
+                format!("Interrupted (Ctrl-C) after {} records: the tables hold the finished tasks only. Rerun the same command to go on; the completion cache answers the finished tasks.\n\n", records.len())
+            } else {
+                String::new()
+            }
         ),
     )?;
     print!(
@@ -1071,5 +1136,9 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<(), String> {
         f2md,
         speed
     );
-    Ok(())
+    Ok(if interrupted {
+        Exit::Interrupted
+    } else {
+        Exit::Success
+    })
 }
