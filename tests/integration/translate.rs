@@ -263,20 +263,40 @@ fn model_path_prints_the_cached_location_and_says_when_it_is_missing() {
     );
 }
 
-/// The default model as `plahx model fetch` caches it (the user's cache, not a temporary one).
-fn default_model() -> Option<PathBuf> {
+/// The default model as `plahx model fetch` caches it (the user's cache, not a temporary
+/// one), when the binary has the embedded backend; otherwise the skip is printed.
+fn embedded_model() -> Option<PathBuf> {
+    if !cfg!(feature = "embedded") {
+        common::skip("built without the `embedded` feature");
+        return None;
+    }
     let o = common::run(&["model", "path"]);
     let p = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
-    p.is_file().then_some(p)
+    if !p.is_file() {
+        common::skip("the default model is not fetched (run `plahx model fetch`)");
+        return None;
+    }
+    Some(p)
+}
+
+/// `count` generated Blocks instances in `dir`/bench-blocks.
+fn generated_blocks(dir: &Path, count: usize) -> PathBuf {
+    let bench = dir.join("bench-blocks");
+    let o = plahx_in(dir)
+        .args(["bench", "generate", "--domain", "blocks", "--count"])
+        .arg(count.to_string())
+        .arg("--out")
+        .arg(&bench)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    bench
 }
 
 #[test]
 fn solve_with_the_small_embedded_default_reports_its_failure_class() {
-    if !cfg!(feature = "embedded") {
-        return common::skip("built without the `embedded` feature");
-    }
-    let Some(model) = default_model() else {
-        return common::skip("the default model is not fetched (run `plahx model fetch`)");
+    let Some(model) = embedded_model() else {
+        return;
     };
     let _turn = model_turn();
     let tmp = tempfile::tempdir().unwrap();
@@ -329,15 +349,7 @@ fn solve_with_the_small_embedded_default_reports_its_failure_class() {
 #[test]
 fn bench_translate_with_the_oracle_writes_its_tables_and_figures() {
     let tmp = tempfile::tempdir().unwrap();
-    let bench = tmp.path().join("bench-blocks");
-    let o = plahx_in(tmp.path())
-        .args([
-            "bench", "generate", "--domain", "blocks", "--count", "3", "--out",
-        ])
-        .arg(&bench)
-        .output()
-        .unwrap();
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let bench = generated_blocks(tmp.path(), 3);
     let out = tmp.path().join("tr");
     let o = plahx_in(tmp.path())
         .args([
@@ -378,23 +390,12 @@ fn bench_translate_with_the_oracle_writes_its_tables_and_figures() {
 /// was interrupted, and the exit code is 130.
 #[test]
 fn an_interrupted_bench_translate_keeps_the_finished_tasks() {
-    if !cfg!(feature = "embedded") {
-        return common::skip("built without the `embedded` feature");
-    }
-    let Some(model) = default_model() else {
-        return common::skip("the default model is not fetched (run `plahx model fetch`)");
+    let Some(model) = embedded_model() else {
+        return;
     };
     let _turn = model_turn();
     let tmp = tempfile::tempdir().unwrap();
-    let bench = tmp.path().join("bench-blocks");
-    let o = plahx_in(tmp.path())
-        .args([
-            "bench", "generate", "--domain", "blocks", "--count", "4", "--out",
-        ])
-        .arg(&bench)
-        .output()
-        .unwrap();
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let bench = generated_blocks(tmp.path(), 4);
     let out = tmp.path().join("tr");
     let tasks = 8; // 4 instances, grammar on and off
     let mut child = plahx_in(tmp.path())
