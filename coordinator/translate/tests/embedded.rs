@@ -15,7 +15,7 @@ use std::sync::{Mutex, MutexGuard, OnceLock};
 /// llama.cpp's worker threads spin while they wait for each other, so two contexts decoding
 /// at once on a 2-core machine slow each other twenty-fold (measured: 6 s alone, over 120 s
 /// side by side). The tests here therefore take turns, as translations in one process do.
-fn exclusive() -> MutexGuard<'static, ()> {
+fn model_turn() -> MutexGuard<'static, ()> {
     static TURN: Mutex<()> = Mutex::new(());
     TURN.lock().unwrap_or_else(|e| e.into_inner())
 }
@@ -80,7 +80,7 @@ fn run(t: &Translator, grammar: bool) -> plahx_translate::Translation {
 
 #[test]
 fn grammar_decoding_writes_the_z_layout_and_the_prefix_is_reused() {
-    let _turn = exclusive();
+    let _turn = model_turn();
     let Some(t) = translator() else { return };
     let a = run(t, true);
     let first = &a.attempts[0];
@@ -115,7 +115,7 @@ fn grammar_decoding_writes_the_z_layout_and_the_prefix_is_reused() {
 /// here under a grammar the model's own first choice breaks.
 #[test]
 fn greedy_grammar_decoding_picks_what_filtering_first_picks() {
-    let _turn = exclusive();
+    let _turn = model_turn();
     let Some(path) = model() else { return };
     let model = Model::load(&path).unwrap();
     let grammar = r#"root ::= "(" [a-z]+ " " [0-9]+ ")" (" (" [a-z]+ ")")*"#;
@@ -155,7 +155,7 @@ fn decode(model: &Model, grammar: Option<&str>, temperature: f32) -> String {
 
 #[test]
 fn the_context_budget_is_measured_with_the_models_tokenizer() {
-    let _turn = exclusive();
+    let _turn = model_turn();
     let Some(path) = model() else { return };
     // ℓ_max below the 6-shot prompt's length: overflow, classified, no generation.
     let t = Translator::new(TranslateConfig {
@@ -179,7 +179,7 @@ fn the_context_budget_is_measured_with_the_models_tokenizer() {
 
 #[test]
 fn a_tiny_token_cap_truncates_into_a_syntax_error() {
-    let _turn = exclusive();
+    let _turn = model_turn();
     let Some(path) = model() else { return };
     let t = Translator::new(TranslateConfig {
         llm: BackendKind::Embedded,

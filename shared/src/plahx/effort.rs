@@ -11,8 +11,8 @@
 //! actions of |A|, capped by `local_expansions`. Polishing gets one local budget (a cheap
 //! attempt; the population's A* under f_global improves plans instead). The population
 //! budget is the configured one per [`MEMBERS_PER_POPULATION_BUDGET`] members, so that a
-//! larger population gets as many generations, not fewer. DESIGN.md ("PLAHX at scale") gives the measurements behind
-//! the factors.
+//! larger population gets as many generations, not fewer. DESIGN.md ("PLAHX at scale") gives
+//! the measurements behind the factors.
 
 use super::config::{Effort, PlahxConfig};
 use super::guidance::Guidance;

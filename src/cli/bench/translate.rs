@@ -328,7 +328,7 @@ fn run_plahx(
     judge: &mut PlahxJudge,
     oracle: bool,
     journal: &mut Journal,
-) -> Result<usize, String> {
+) -> Result<(), String> {
     let method = &plahx_method(grammar, fewer);
     for (done, inst) in (1..).zip(&bench.instances) {
         let started = Instant::now();
@@ -372,7 +372,7 @@ fn run_plahx(
             last,
         );
     }
-    Ok(bench.instances.len())
+    Ok(())
 }
 
 /// `plahx`, `plahx-nogrammar`, `plahx-fewer`, `plahx-nogrammar-fewer`.
@@ -436,8 +436,7 @@ fn run_llm_p(
     timeout: f64,
     oracle: bool,
     journal: &mut Journal,
-) -> Result<usize, String> {
-    let mut records = 0;
+) -> Result<(), String> {
     for (done, inst) in (1..).zip(&bench.instances) {
         let started = Instant::now();
         let tr = baselines::translate_llm_p(
@@ -483,7 +482,6 @@ fn run_llm_p(
                 secs + started.elapsed().as_secs_f64(),
                 None,
             ))?;
-            records += 1;
         }
         progress(
             "llm-p",
@@ -493,7 +491,7 @@ fn run_llm_p(
             class,
         );
     }
-    Ok(records)
+    Ok(())
 }
 
 fn run_isr(
@@ -504,7 +502,7 @@ fn run_isr(
     timeout: f64,
     oracle: bool,
     journal: &mut Journal,
-) -> Result<usize, String> {
+) -> Result<(), String> {
     let theta: Vec<(String, Vec<String>)> = bench
         .instances
         .iter()
@@ -593,7 +591,7 @@ fn run_isr(
             class,
         );
     }
-    Ok(bench.instances.len())
+    Ok(())
 }
 
 fn pct(n: usize, d: usize) -> String {
@@ -1016,48 +1014,46 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<Exit, String> {
             },
             memo: HashMap::new(),
         };
-        type MethodRun<'r> = dyn FnMut(&mut Journal) -> Result<usize, String> + 'r;
+        type MethodRun<'r> = dyn FnMut(&mut Journal) -> Result<(), String> + 'r;
         let mut run = |name: &str, f: &mut MethodRun| -> Result<(), String> {
-            let t = Instant::now();
-            let made = f(&mut journal)?;
+            let (t, before) = (Instant::now(), journal.records.len());
+            f(&mut journal)?;
             let _ = writeln!(
                 timing,
-                "| {} | {name} | {made} | {:.1} |",
+                "| {} | {name} | {} | {:.1} |",
                 b.domain.name,
+                journal.records.len() - before,
                 t.elapsed().as_secs_f64()
             );
             Ok(())
         };
-        // After the first error no further method runs; Ctrl-C ends the sweep with tables.
-        let mut outcome = Ok(());
-        if a.methods.iter().any(|m| m == "plahx") {
-            for &g in &switch_values("grammar", &a.grammar)? {
-                for &f in &switch_values("fewer-facts-runs", &a.fewer_facts_runs)? {
-                    outcome = outcome.and_then(|()| {
+        // Stops at the first error; Ctrl-C ends the sweep with the tables of what is done.
+        let mut methods = || -> Result<(), String> {
+            if a.methods.iter().any(|m| m == "plahx") {
+                for &g in &switch_values("grammar", &a.grammar)? {
+                    for &f in &switch_values("fewer-facts-runs", &a.fewer_facts_runs)? {
                         run(&plahx_method(g, f), &mut |j| {
                             run_plahx(&translator, b, &shots, (g, f), &mut judge, oracle, j)
-                        })
-                    });
+                        })?;
+                    }
                 }
             }
-        }
-        if let Some(fd) = &fd {
-            if a.methods.iter().any(|m| m.starts_with("llm-p")) {
-                outcome = outcome.and_then(|()| {
+            if let Some(fd) = &fd {
+                if a.methods.iter().any(|m| m.starts_with("llm-p")) {
                     run("llm-p", &mut |j| {
                         let m = &a.methods;
                         run_llm_p(&translator, b, &shots, fd, m, a.fd_timeout, oracle, j)
-                    })
-                });
-            }
-            if a.methods.iter().any(|m| m == "isr-llm") {
-                outcome = outcome.and_then(|()| {
+                    })?;
+                }
+                if a.methods.iter().any(|m| m == "isr-llm") {
                     run("isr-llm", &mut |j| {
                         run_isr(&translator, b, &shots, fd, a.fd_timeout, oracle, j)
-                    })
-                });
+                    })?;
+                }
             }
-        }
+            Ok(())
+        };
+        let outcome = methods();
         match outcome {
             Err(_) if cancel.load(Ordering::SeqCst) => {
                 interrupted = true;
