@@ -218,6 +218,7 @@ impl From<GenerationStats> for v1::GenerationStats {
             evaluated: s.evaluated,
             conflicts: s.conflicts,
             conflicted_pairs: s.conflicted_pairs,
+            widening: s.widening,
         }
     }
 }
@@ -238,6 +239,7 @@ impl From<v1::GenerationStats> for GenerationStats {
             evaluated: s.evaluated,
             conflicts: s.conflicts,
             conflicted_pairs: s.conflicted_pairs,
+            widening: s.widening,
         }
     }
 }
@@ -446,6 +448,7 @@ mod tests {
                 evaluated: 11,
                 conflicts: 12,
                 conflicted_pairs: 13,
+                widening: 14,
             },
         };
         let bytes = v1::IslandReport::from(report.clone()).encode_to_vec();

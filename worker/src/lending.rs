@@ -178,6 +178,7 @@ mod tests {
             index,
             subspace: vec![index],
             bound: u32::MAX,
+            widening: Default::default(),
         };
         ((0, index as usize), search)
     }

@@ -18,6 +18,7 @@ use super::report::{
     process_cpu_seconds, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits, StopReason,
 };
 use super::signal::{GenerationStats, GenerationStep, IslandId, IslandReport, OutputSignal};
+use super::widening::Widening;
 use crate::ground::GroundTask;
 use crate::heuristic::{FfHeuristic, Heuristic, LmCut};
 use crate::search::{
@@ -359,6 +360,7 @@ impl<'t> Driver<'t> {
         r.genome_length_max = t.genome_len_max as usize;
         r.subspace_max = t.subspace_max as usize;
         r.conflicted_pairs = t.conflicted_pairs as usize;
+        r.widening = t.widening;
         if t.searched > 0 {
             let n = t.searched as f64;
             r.genome_length_mean = t.genome_len_sum as f64 / n;
@@ -412,12 +414,9 @@ impl<'t> Driver<'t> {
         if best == u32::MAX || proven || !polishable || self.budgets.polish == 0 {
             return;
         }
-        let r = self.full_search(
-            Some(best),
-            Some(self.budgets.polish),
-            false,
-            PlanSource::Polish,
-        );
+        // Islands that widened found their searches too short for the task; so is this one.
+        let budget = Widening::at(self.totals.widening).scaled(self.budgets.polish);
+        let r = self.full_search(Some(best), Some(budget), false, PlanSource::Polish);
         self.report.polish_expansions = r.stats.expanded;
         if r.outcome == Outcome::Cancelled {
             self.report.stop_reason = StopReason::Cancelled;

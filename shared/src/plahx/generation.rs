@@ -14,6 +14,7 @@ use super::growth::GrowthWorkspace;
 use super::island::IslandContext;
 use super::local::{local_search, Fitness, LocalLimits, LocalResult};
 use super::signal::{GenerationStep, IslandId};
+use super::widening::Widening;
 use crate::search::SharedBound;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -31,6 +32,8 @@ pub struct SearchJob {
     pub subspace: Vec<u32>,
     /// f_global at the start of the generation.
     pub bound: u32,
+    /// The island's width (`widening.rs`), which scales the expansion budget.
+    pub widening: Widening,
 }
 
 impl SearchJob {
@@ -53,7 +56,7 @@ impl SearchJob {
             }
         };
         let limits = LocalLimits {
-            expansions: ctx.budgets.local_under(self.bound),
+            expansions: self.widening.budget(&ctx.budgets, self.bound),
             time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
             cancel: ctx.cancel.clone(),
             observe_conflicts: ctx.config.conflicts == ConflictMode::Search,

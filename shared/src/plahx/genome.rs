@@ -81,6 +81,31 @@ impl ActionSpace {
             .collect()
     }
 
+    /// `genome` followed by pool actions it lacks, drawn uniformly, up to a length uniform in
+    /// [its length, max_len]: a member's share of a wider space (`widening.rs`), with lengths
+    /// spread as [`random_genome`](Self::random_genome) spreads them.
+    pub fn padded(&self, genome: &[u32], rng: &mut impl Rng) -> Vec<u32> {
+        let target = rng.gen_range(genome.len().min(self.max_len)..=self.max_len);
+        let mut held = vec![false; self.actions];
+        for &a in genome {
+            held[a as usize] = true;
+        }
+        let lacking: Vec<u32> = self
+            .pool
+            .iter()
+            .copied()
+            .filter(|&a| !held[a as usize])
+            .collect();
+        let extra = target.saturating_sub(genome.len()).min(lacking.len());
+        let mut out = genome.to_vec();
+        out.extend(
+            rand::seq::index::sample(rng, lacking.len(), extra)
+                .into_iter()
+                .map(|i| lacking[i]),
+        );
+        out
+    }
+
     /// The subspace A^(i) a genome stands for: genome ∪ critical actions, ascending.
     pub fn subspace(&self, genome: &[u32]) -> Vec<u32> {
         let mut s = Vec::with_capacity(genome.len() + self.critical.len());

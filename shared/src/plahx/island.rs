@@ -22,7 +22,7 @@
 //! island serialises whole ([`Island::snapshot`]), so a checkpoint can be moved to another
 //! process and continued there with the same result.
 
-use super::config::{ConflictMode, PlahxConfig, Seeding, Variation};
+use super::config::{ConflictMode, Effort, PlahxConfig, Seeding, Variation};
 use super::conflicts::{ConflictEvent, ConflictRecorder};
 use super::effort::Budgets;
 use super::error::PlahxError;
@@ -37,6 +37,7 @@ use super::seeding::{initial_genome, seed_kind};
 use super::signal::{
     GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, OutputSignal,
 };
+use super::widening::Widening;
 use crate::ground::GroundTask;
 use crate::search::{SearchTask, SharedBound};
 use rand::{Rng, SeedableRng};
@@ -143,6 +144,8 @@ pub struct Island {
     memo: Memo,
     /// Set by a `Stop` signal: the rest of the run's searches are skipped.
     stopped: bool,
+    /// How far l_max and the local budget have widened (`widening.rs`).
+    pub widening: Widening,
     #[serde(skip)]
     scratch: Scratch,
 }
@@ -202,6 +205,7 @@ impl Island {
             rng,
             memo: Memo::default(),
             stopped: false,
+            widening: Widening::default(),
             scratch: Scratch::default(),
         }
     }
@@ -275,6 +279,7 @@ impl Island {
                     index: jobs.len() as u32,
                     subspace,
                     bound: step.bound,
+                    widening: self.widening,
                 });
                 Verdict::Searched(jobs.len() - 1)
             };
@@ -299,6 +304,9 @@ impl Island {
         let mut stats = GenerationStats::default();
         let mut outputs = Vec::new();
         let directed = ctx.config.variation == Variation::Directed;
+        let narrower = self.widening;
+        self.widen(ctx, step.bound, &verdicts, &searches);
+        let space = self.widening.space(&ctx.space);
         for (i, verdict) in verdicts.iter().enumerate() {
             let genome_len = self.members[i].genome.len() as u32;
             let (wanted, plan) = match *verdict {
@@ -311,7 +319,7 @@ impl Island {
             };
             self.members[i].wanted = wanted;
             if let (true, Some((plan, _))) = (directed, plan) {
-                self.members[i].genome = plan_genome(&ctx.space, plan, &self.members[i].genome);
+                self.members[i].genome = plan_genome(&space, plan, &self.members[i].genome);
             }
             self.members[i].fitness = match *verdict {
                 Verdict::Searched(j) => {
@@ -376,9 +384,15 @@ impl Island {
             // The run ends at this barrier; offspring would never be evaluated.
             self.stopped = true;
         } else {
-            self.vary(ctx, m);
+            self.vary(ctx, &space, m);
+            if self.widening.steps > narrower.steps {
+                for member in &mut self.members {
+                    member.genome = space.padded(&member.genome, &mut self.rng);
+                }
+            }
         }
         stats.conflicted_pairs = self.recorder.conflicted_pairs() as u32;
+        stats.widening = self.widening.steps;
         IslandReport {
             island: self.id,
             generation: step.generation,
@@ -458,6 +472,29 @@ impl Island {
         (verdicts, searches)
     }
 
+    /// Widens the island one step (`widening.rs`) after a generation without any plan, under
+    /// scaled effort only.
+    fn widen(
+        &mut self,
+        ctx: &IslandContext,
+        bound: u32,
+        verdicts: &[Verdict],
+        searches: &[LocalResult],
+    ) {
+        if ctx.config.effort != Effort::Scaled || bound != u32::MAX {
+            return;
+        }
+        let ran: Vec<&LocalResult> = verdicts
+            .iter()
+            .filter_map(|v| match *v {
+                Verdict::Searched(j) => Some(&searches[j]),
+                _ => None,
+            })
+            .collect();
+        let budget = self.widening.budget(&ctx.budgets, bound);
+        self.widening = self.widening.after(&ran, budget);
+    }
+
     /// The wanted actions the memo remembers for member `i`'s subspace.
     fn memo_wanted(&self, space: &ActionSpace, i: usize) -> Vec<u32> {
         let key = subspace_key(&space.subspace(&self.members[i].genome));
@@ -466,7 +503,7 @@ impl Island {
 
     /// The global search: each member is replaced by its offspring with a random partner
     /// (the paper), or by directed variation (see `growth.rs`).
-    fn vary(&mut self, ctx: &IslandContext, m: usize) {
+    fn vary(&mut self, ctx: &IslandContext, space: &ActionSpace, m: usize) {
         let p_mut = ctx.config.mutation_probability(m);
         let n = self.members.len();
         let directed = ctx.config.variation == Variation::Directed;
@@ -479,14 +516,14 @@ impl Island {
                 let holds_plan = !me.fitness.unsolved;
                 if directed && !holds_plan && !me.wanted.is_empty() {
                     return Member {
-                        genome: grown(&ctx.space, &me.genome, &me.wanted),
+                        genome: grown(space, &me.genome, &me.wanted),
                         fitness: me.fitness,
                         wanted: Vec::new(),
                     };
                 }
                 if directed && holds_plan && i % 2 == 1 && !me.wanted.is_empty() {
                     return Member {
-                        genome: around_plan(&ctx.space, &me.genome, &me.wanted),
+                        genome: around_plan(space, &me.genome, &me.wanted),
                         fitness: me.fitness,
                         wanted: Vec::new(),
                     };
@@ -500,7 +537,7 @@ impl Island {
                     self.random_partner(i)
                 };
                 let genome = if directed && holds_plan {
-                    ctx.space.recombine(
+                    space.recombine(
                         &self.members[i].genome,
                         &self.members[j].genome,
                         &self.recorder,
@@ -509,7 +546,7 @@ impl Island {
                         &mut self.scratch.0,
                     )
                 } else {
-                    ctx.space.offspring(
+                    space.offspring(
                         &self.members[i].genome,
                         &self.members[j].genome,
                         &self.recorder,

@@ -41,6 +41,7 @@ pub mod report;
 pub mod seeding;
 pub mod signal;
 pub mod topology;
+pub mod widening;
 
 pub use archipelago::{evolve_islands, island_sizes, Archipelago, LocalArchipelago};
 pub use config::{
@@ -72,6 +73,7 @@ pub use signal::{
     OutputSignal,
 };
 pub use topology::Topology;
+pub use widening::{Widening, PATIENCE, WIDENING_STEPS};
 
 #[cfg(test)]
 mod tests;

@@ -121,6 +121,10 @@ pub struct PlahxReport {
     #[serde(default)]
     pub eliminated_steps: usize,
     pub conflicted_pairs: usize,
+    /// The widest island's widening steps at the end (`widening.rs`; 0 = l_max and the local
+    /// budget as configured).
+    #[serde(default)]
+    pub widening: u32,
     /// The admissible lower bound used by `stop_at_optimum` (LM-cut of s_I).
     pub lower_bound: Option<u32>,
     pub cpu_seconds: f64,
@@ -182,6 +186,7 @@ impl PlahxReport {
             rejected_plans: 0,
             eliminated_steps: 0,
             conflicted_pairs: 0,
+            widening: 0,
             lower_bound,
             cpu_seconds: 0.0,
             seconds: 0.0,

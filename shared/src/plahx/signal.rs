@@ -106,6 +106,8 @@ pub struct GenerationStats {
     pub conflicts: u32,
     /// Pairs in the island's conflict recorder after the generation.
     pub conflicted_pairs: u32,
+    /// The island's width after the generation (`widening.rs`); the widest of several.
+    pub widening: u32,
 }
 
 impl GenerationStats {
@@ -124,6 +126,7 @@ impl GenerationStats {
         self.evaluated += o.evaluated;
         self.conflicts += o.conflicts;
         self.conflicted_pairs = self.conflicted_pairs.max(o.conflicted_pairs);
+        self.widening = self.widening.max(o.widening);
     }
 }
 

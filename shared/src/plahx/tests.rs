@@ -686,35 +686,7 @@ fn search_conflicts_blame_the_deleting_action() {
 #[test]
 fn polishing_never_returns_a_longer_plan() {
     // Hanoi with 4 discs: concurrent local searches in narrow subspaces archive long plans.
-    let d = "(define (domain hanoi) (:predicates (clear ?x) (on ?x ?y) (smaller ?x ?y))
-      (:action move :parameters (?disc ?from ?to)
-        :precondition (and (smaller ?to ?disc) (on ?disc ?from) (clear ?disc) (clear ?to))
-        :effect (and (clear ?from) (on ?disc ?to) (not (on ?disc ?from)) (not (clear ?to)))))";
-    let pegs = ["p1", "p2", "p3"];
-    let discs = ["d1", "d2", "d3", "d4"];
-    let mut init: Vec<String> = vec![
-        "(clear p2)".into(),
-        "(clear p3)".into(),
-        "(clear d1)".into(),
-    ];
-    for (i, a) in discs.iter().enumerate() {
-        for p in pegs {
-            init.push(format!("(smaller {p} {a})"));
-        }
-        for b in &discs[i + 1..] {
-            init.push(format!("(smaller {b} {a})"));
-        }
-        init.push(format!("(on {a} {})", discs.get(i + 1).unwrap_or(&"p1")));
-    }
-    let goal: Vec<String> = (0..4)
-        .map(|i| format!("(on {} {})", discs[i], discs.get(i + 1).unwrap_or(&"p3")))
-        .collect();
-    let p = format!(
-        "(define (problem h4) (:domain hanoi) (:objects p1 p2 p3 d1 d2 d3 d4) (:init {}) (:goal (and {})))",
-        init.join(" "),
-        goal.join(" ")
-    );
-    let (lifted, g) = task(d, &p);
+    let (lifted, g) = hanoi(4);
     let optimal = solve(
         &lifted,
         Algorithm::Astar,
@@ -757,6 +729,81 @@ fn polishing_never_returns_a_longer_plan() {
     }
     // Not an assertion on how often the population falls short, only that it can be seen.
     eprintln!("polishing improved {improved} of 6 runs");
+}
+
+/// Towers of Hanoi with `n` discs (d1 the smallest) stacked on p1, to be moved to p3; the
+/// optimum is 2^n − 1 moves.
+fn hanoi(n: usize) -> (crate::pddl::LiftedTask, GroundTask) {
+    let d = "(define (domain hanoi) (:predicates (clear ?x) (on ?x ?y) (smaller ?x ?y))
+      (:action move :parameters (?disc ?from ?to)
+        :precondition (and (smaller ?to ?disc) (on ?disc ?from) (clear ?disc) (clear ?to))
+        :effect (and (clear ?from) (on ?disc ?to) (not (on ?disc ?from)) (not (clear ?to)))))";
+    let pegs = ["p1", "p2", "p3"];
+    let discs: Vec<String> = (1..=n).map(|i| format!("d{i}")).collect();
+    let mut init: Vec<String> = vec![
+        "(clear p2)".into(),
+        "(clear p3)".into(),
+        "(clear d1)".into(),
+    ];
+    let below = |i: usize, peg: &str| discs.get(i + 1).cloned().unwrap_or(peg.to_string());
+    for (i, a) in discs.iter().enumerate() {
+        for p in pegs {
+            init.push(format!("(smaller {p} {a})"));
+        }
+        for b in &discs[i + 1..] {
+            init.push(format!("(smaller {b} {a})"));
+        }
+        init.push(format!("(on {a} {})", below(i, "p1")));
+    }
+    let goal: Vec<String> = (0..n)
+        .map(|i| format!("(on {} {})", discs[i], below(i, "p3")))
+        .collect();
+    let p = format!(
+        "(define (problem h{n}) (:domain hanoi) (:objects p1 p2 p3 {}) (:init {}) (:goal (and {})))",
+        discs.join(" "),
+        init.join(" "),
+        goal.join(" ")
+    );
+    task(d, &p)
+}
+
+#[test]
+fn islands_whose_searches_exhaust_their_subspaces_widen() {
+    // Hanoi with 7 discs: a subspace holds a plan only if it holds nearly every action of
+    // one, so no genome of l_max = |A|/2 does, and the searches exhaust their subspaces long
+    // before their budget (DESIGN.md, "PLAHX at scale").
+    let (lifted, g) = hanoi(7);
+    let base = PlahxConfig {
+        seed: 1,
+        fallback: false,
+        polish_expansions: 0,
+        ..PlahxConfig::default()
+    };
+    let wide = run(&g, &base, &RunLimits::default()).unwrap();
+    assert!(wide.widening >= 1, "{}", wide.widening);
+    assert!(
+        wide.genome_length_max > wide.max_genome_length,
+        "genomes {} ≤ l_max {}",
+        wide.genome_length_max,
+        wide.max_genome_length
+    );
+    assert!(
+        matches!(wide.source, Some(PlanSource::Population { .. })),
+        "{:?}",
+        wide.source
+    );
+    let plan = wide.plan.as_ref().unwrap();
+    let v = validate_names(&lifted, &names(&g, plan)).unwrap();
+    assert!(v.is_valid(), "{v}");
+    // Fixed budgets (and the paper) keep l_max and the local budget as configured.
+    let fixed = PlahxConfig {
+        effort: Effort::Fixed,
+        generations: 10,
+        ..base
+    };
+    let narrow = run(&g, &fixed, &RunLimits::default()).unwrap();
+    assert_eq!(narrow.widening, 0);
+    assert!(narrow.genome_length_max <= narrow.max_genome_length);
 }
 
 /// A corridor of 14 cells whose only plan walks it end to end (13 steps, every forward
