@@ -12,6 +12,8 @@
 //! 4. replace each member by its offspring (pairwise union, compatibility-guided sampling,
 //!    mutation; with `variation = "directed"`, failed members grow by their wanted actions
 //!    and plan-holders explore around their plan or recombine it, see `growth.rs`).
+//!    Before that, an island whose searches keep exhausting their subspaces without a plan
+//!    widens l_max and its budget (`widening.rs`).
 //!
 //! [`Island::evolve`] is [`Island::open`] (step 1 and the verdicts of step 2), the searches,
 //! and [`Island::close`] (the rest); a cluster worker may run some of the searches in another
