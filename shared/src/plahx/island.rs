@@ -24,7 +24,7 @@
 //! island serialises whole ([`Island::snapshot`]), so a checkpoint can be moved to another
 //! process and continued there with the same result.
 
-use super::config::{ConflictMode, Effort, PlahxConfig, Seeding, Variation};
+use super::config::{ConflictMode, Effort, PlahxConfig, Seeding, SubspaceLimit, Variation};
 use super::conflicts::{ConflictEvent, ConflictRecorder};
 use super::effort::Budgets;
 use super::error::PlahxError;
@@ -308,7 +308,14 @@ impl Island {
         let directed = ctx.config.variation == Variation::Directed;
         let narrower = self.widening;
         self.widen(ctx, step.bound, &verdicts, &searches);
-        let space = self.widening.space(&ctx.space);
+        // An l_max the user set as a number is a hard cap: widening then lengthens the
+        // searches only.
+        let grows = matches!(ctx.config.max_subspace, SubspaceLimit::Half(_));
+        let space = if grows {
+            self.widening.space(&ctx.space)
+        } else {
+            std::borrow::Cow::Borrowed(&ctx.space)
+        };
         for (i, verdict) in verdicts.iter().enumerate() {
             let genome_len = self.members[i].genome.len() as u32;
             let (wanted, plan) = match *verdict {
@@ -387,7 +394,7 @@ impl Island {
             self.stopped = true;
         } else {
             self.vary(ctx, &space, m);
-            if self.widening.steps > narrower.steps {
+            if grows && self.widening.steps > narrower.steps {
                 for member in &mut self.members {
                     member.genome = space.padded(&member.genome, &mut self.rng);
                 }

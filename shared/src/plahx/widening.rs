@@ -17,7 +17,8 @@
 //! 2–5× the CPU time; with 5, of the 21 scale instances only Hanoi's and blocks-13 do), and
 //! never narrows again. Searches that end at their budget are the opposite signal (the subspace is large
 //! enough to be expensive), so they do not widen. Only scaled effort widens: fixed budgets
-//! (and the paper) keep l_max and the budget as configured.
+//! (and the paper) keep l_max and the budget as configured. An l_max set as a number
+//! (`max_subspace = 40`) stays a hard cap; only the default `"half"` grows.
 
 use super::effort::Budgets;
 use super::genome::ActionSpace;
