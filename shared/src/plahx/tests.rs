@@ -769,10 +769,10 @@ fn hanoi(n: usize) -> (crate::pddl::LiftedTask, GroundTask) {
 
 #[test]
 fn islands_whose_searches_exhaust_their_subspaces_widen() {
-    // Hanoi with 7 discs: a subspace holds a plan only if it holds nearly every action of
+    // Hanoi with 8 discs: a subspace holds a plan only if it holds nearly every action of
     // one, so no genome of l_max = |A|/2 does, and the searches exhaust their subspaces long
     // before their budget (DESIGN.md, "PLAHX at scale").
-    let (lifted, g) = hanoi(7);
+    let (lifted, g) = hanoi(8);
     let base = PlahxConfig {
         seed: 1,
         fallback: false,
