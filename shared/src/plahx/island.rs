@@ -24,7 +24,7 @@
 //! island serialises whole ([`Island::snapshot`]), so a checkpoint can be moved to another
 //! process and continued there with the same result.
 
-use super::config::{ConflictMode, Effort, PlahxConfig, Seeding, SubspaceLimit, Variation};
+use super::config::{ConflictMode, Effort, PlahxConfig, Seeding, Variation};
 use super::conflicts::{ConflictEvent, ConflictRecorder};
 use super::effort::Budgets;
 use super::error::PlahxError;
@@ -308,9 +308,7 @@ impl Island {
         let directed = ctx.config.variation == Variation::Directed;
         let narrower = self.widening;
         self.widen(ctx, step.bound, &verdicts, &searches);
-        // An l_max the user set as a number is a hard cap: widening then lengthens the
-        // searches only.
-        let grows = matches!(ctx.config.max_subspace, SubspaceLimit::Half(_));
+        let grows = Widening::moves(&ctx.config.max_subspace);
         let space = if grows {
             self.widening.space(&ctx.space)
         } else {

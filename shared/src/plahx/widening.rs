@@ -20,6 +20,7 @@
 //! (and the paper) keep l_max and the budget as configured. An l_max set as a number
 //! (`max_subspace = 40`) stays a hard cap; only the default `"half"` grows.
 
+use super::config::SubspaceLimit;
 use super::effort::Budgets;
 use super::genome::ActionSpace;
 use super::local::LocalResult;
@@ -114,6 +115,18 @@ impl Widening {
         let mut wide = space.clone();
         wide.max_len += (room * step).div_ceil(WIDENING_STEPS as u64) as usize;
         Cow::Owned(wide)
+    }
+
+    /// Whether widening may move this l_max: the default `"half"` grows; a number the user
+    /// set is a hard cap, and widening then lengthens the searches only.
+    ///
+    /// ```
+    /// use plahx_core::plahx::{PlahxConfig, SubspaceLimit, Widening};
+    /// assert!(Widening::moves(&PlahxConfig::default().max_subspace));
+    /// assert!(!Widening::moves(&SubspaceLimit::Fixed(40)));
+    /// ```
+    pub fn moves(limit: &SubspaceLimit) -> bool {
+        matches!(limit, SubspaceLimit::Half(_))
     }
 
     /// The width after a generation whose completed searches (`ran`) all ran under an
