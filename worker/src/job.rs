@@ -12,8 +12,8 @@
 use crate::lending::{self, Lender, Slot};
 use plahx_core::ground::GroundTask;
 use plahx_core::plahx::{
-    GrowthWorkspace, Island, IslandContext, IslandId, IslandReport, LocalResult, OpenGeneration,
-    PlahxConfig, SearchJob, SearchOutcome,
+    Island, IslandContext, IslandId, IslandReport, LocalResult, OpenGeneration, PlahxConfig,
+    SearchJob, SearchOutcome,
 };
 use plahx_proto::convert::step_from_wire;
 use plahx_proto::v1::{self, worker_message::Body as W};
@@ -356,7 +356,7 @@ impl Env<'_, '_> {
         (0..rayon::current_num_threads())
             .into_par_iter()
             .map_init(
-                || GrowthWorkspace::new(&ctx.full_view),
+                || ctx.workspace(),
                 |growth, _| {
                     let mut ran = Vec::new();
                     while let Some((k, j)) = self.lender.next() {
@@ -405,7 +405,7 @@ impl Env<'_, '_> {
                 .par_iter()
                 .filter(|s| s.subspace.iter().all(|&a| (a as usize) < actions))
                 .map_init(
-                    || GrowthWorkspace::new(&ctx.full_view),
+                    || ctx.workspace(),
                     |growth, s| SearchOutcome {
                         island: s.island,
                         generation: s.generation,

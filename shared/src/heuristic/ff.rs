@@ -5,7 +5,7 @@
 //! them between evaluations is free. Relaxed-plan actions whose preconditions all hold in the
 //! evaluated state are its *preferred* (helpful) actions, which GBFS expands first.
 
-use super::relaxation::{Combine, RelaxedExploration, INF};
+use super::relaxation::{Combine, ExplorationParts, RelaxedExploration, INF};
 use super::Heuristic;
 use crate::search::{registry::PackedState, SearchTask};
 
@@ -18,15 +18,55 @@ pub struct FfHeuristic<'t> {
     preferred: Vec<u32>,
 }
 
+/// What an [`FfHeuristic`] owns, without its task: the next heuristic is built in it.
+#[derive(Default)]
+pub struct FfParts {
+    exploration: ExplorationParts,
+    action_epoch: Vec<u32>,
+    fact_epoch: Vec<u32>,
+    stack: Vec<u32>,
+    preferred: Vec<u32>,
+}
+
 impl<'t> FfHeuristic<'t> {
     pub fn new(task: &'t SearchTask<'t>) -> Self {
+        FfHeuristic::new_in(task, FfParts::default())
+    }
+
+    /// As [`new`](Self::new), in the memory of an earlier heuristic
+    /// ([`into_parts`](Self::into_parts)).
+    pub fn new_in(task: &'t SearchTask<'t>, parts: FfParts) -> Self {
+        let FfParts {
+            exploration,
+            mut action_epoch,
+            mut fact_epoch,
+            mut stack,
+            mut preferred,
+        } = parts;
+        action_epoch.clear();
+        action_epoch.resize(task.num_actions(), 0);
+        fact_epoch.clear();
+        fact_epoch.resize(task.num_facts(), 0);
+        stack.clear();
+        preferred.clear();
         FfHeuristic {
-            exploration: RelaxedExploration::new(task, Combine::Sum),
-            action_epoch: vec![0; task.num_actions()],
-            fact_epoch: vec![0; task.num_facts()],
+            exploration: RelaxedExploration::new_in(task, Combine::Sum, exploration),
+            action_epoch,
+            fact_epoch,
             epoch: 0,
-            stack: Vec::new(),
-            preferred: Vec::new(),
+            stack,
+            preferred,
+        }
+    }
+
+    /// The heuristic's memory, for [`new_in`](Self::new_in).
+    pub fn into_parts(self) -> FfParts {
+        FfParts {
+            exploration: self.exploration.into_parts(),
+            action_epoch: self.action_epoch,
+            fact_epoch: self.fact_epoch,
+            stack: self.stack,
+            preferred: self.preferred,
         }
     }
 

@@ -11,10 +11,10 @@ mod lmcut;
 mod relaxation;
 
 pub use blind::Blind;
-pub use ff::FfHeuristic;
+pub use ff::{FfHeuristic, FfParts};
 pub use goal_count::GoalCount;
 pub use lmcut::LmCut;
-pub use relaxation::{Combine, RelaxationHeuristic, RelaxedExploration};
+pub use relaxation::{Combine, ExplorationParts, RelaxationHeuristic, RelaxedExploration};
 
 use crate::search::{registry::PackedState, SearchTask};
 use serde::{Deserialize, Serialize};

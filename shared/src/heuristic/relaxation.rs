@@ -29,6 +29,7 @@ pub enum Combine {
 /// during an exploration: each fact enters once from the state and at most once per action
 /// effect (an action is reached at most once), so its capacity is fixed when the exploration
 /// is built and pushes need no capacity check.
+#[derive(Default)]
 struct BucketQueue {
     /// Per cost: index of the first entry, or `NONE`.
     heads: Vec<u32>,
@@ -42,14 +43,15 @@ struct BucketQueue {
 const NONE: u32 = u32::MAX;
 
 impl BucketQueue {
-    fn with_capacity(capacity: usize) -> BucketQueue {
-        BucketQueue {
-            heads: vec![NONE; 64],
-            pool: vec![(0, NONE); capacity.max(1)],
-            used: 0,
-            current: 0,
-            highest: 0,
-        }
+    /// Sizes the pool for `capacity` pushes and empties the queue, in the buffers it has.
+    fn reserve_exactly(&mut self, capacity: usize) {
+        self.heads.clear();
+        self.heads.resize(64, NONE);
+        self.pool.clear();
+        self.pool.resize(capacity.max(1), (0, NONE));
+        self.used = 0;
+        self.current = 0;
+        self.highest = 0;
     }
 
     #[inline(always)]
@@ -131,6 +133,14 @@ pub(crate) struct FactState {
 pub struct RelaxedExploration<'t> {
     pub(crate) task: &'t SearchTask<'t>,
     combine: Combine,
+    parts: ExplorationParts,
+}
+
+/// Everything a [`RelaxedExploration`] owns, without the task it explores: what
+/// [`RelaxedExploration::into_parts`] hands back so that the exploration of the next
+/// (restricted) task is built in the same memory.
+#[derive(Default)]
+pub struct ExplorationParts {
     ops: Vec<OpRecord>,
     adds: Vec<u32>,
     /// fact → actions having it as a precondition.
@@ -139,7 +149,7 @@ pub struct RelaxedExploration<'t> {
     no_precondition: Vec<u32>,
     is_goal: Vec<bool>,
     goal_facts: Vec<u32>,
-    pub(crate) facts: Vec<FactState>,
+    facts: Vec<FactState>,
     op_state: Vec<OpState>,
     queue: BucketQueue,
 }
@@ -151,55 +161,23 @@ const UNREACHED: FactState = FactState {
 
 impl<'t> RelaxedExploration<'t> {
     pub fn new(task: &'t SearchTask<'t>, combine: Combine) -> Self {
-        let n_facts = task.num_facts();
-        let n_actions = task.num_actions();
-        let mut no_precondition = Vec::new();
-        let mut ops = Vec::with_capacity(n_actions);
-        let mut adds = Vec::with_capacity((0..n_actions).map(|a| task.add(a).len()).sum());
-        for a in 0..n_actions {
-            if task.pre(a).is_empty() {
-                no_precondition.push(a as u32);
-            }
-            let add_lo = adds.len() as u32;
-            adds.extend_from_slice(task.add(a));
-            ops.push(OpRecord {
-                add_lo,
-                add_hi: adds.len() as u32,
-                cost: task.cost(a),
-            });
-        }
-        let goal_facts = task.ground().goal.clone();
-        let mut is_goal = vec![false; n_facts];
-        for &g in &goal_facts {
-            is_goal[g as usize] = true;
-        }
-        let adds_total = adds.len();
-        assert!(
-            adds.iter().all(|&f| (f as usize) < n_facts),
-            "action effects must name facts of the task"
-        );
-        let op_template: Vec<OpState> = (0..n_actions)
-            .map(|a| OpState {
-                unsatisfied: task.pre(a).len() as u32,
-                cost: 0,
-            })
-            .collect();
+        RelaxedExploration::new_in(task, combine, ExplorationParts::default())
+    }
+
+    /// As [`new`](Self::new), in the memory of an earlier exploration.
+    pub fn new_in(task: &'t SearchTask<'t>, combine: Combine, mut parts: ExplorationParts) -> Self {
+        parts.rebuild(task);
         RelaxedExploration {
             task,
             combine,
-            ops,
-            adds,
-            precondition_of: Rows::transposed(n_facts, n_actions, |a| task.pre(a)),
-            op_state: op_template.clone(),
-            op_template,
-            no_precondition,
-            is_goal,
-            goal_facts,
-            facts: vec![UNREACHED; n_facts],
-            queue: BucketQueue::with_capacity(n_facts + adds_total),
+            parts,
         }
     }
 
+    /// The memory, for [`new_in`](Self::new_in).
+    pub fn into_parts(self) -> ExplorationParts {
+        self.parts
+    }
     /// Computes fact costs from `state`. Returns `false` if some goal fact is unreachable.
     pub fn explore(&mut self, state: &PackedState) -> bool {
         match self.combine {
@@ -210,7 +188,7 @@ impl<'t> RelaxedExploration<'t> {
 
     #[inline(always)]
     fn explore_with<const MAX: bool>(&mut self, state: &PackedState) -> bool {
-        let RelaxedExploration {
+        let ExplorationParts {
             ops,
             adds,
             precondition_of,
@@ -221,8 +199,7 @@ impl<'t> RelaxedExploration<'t> {
             facts,
             op_state,
             queue,
-            ..
-        } = self;
+        } = &mut self.parts;
         facts.fill(UNREACHED);
         op_state.copy_from_slice(op_template);
         queue.clear();
@@ -297,7 +274,11 @@ impl<'t> RelaxedExploration<'t> {
 
     /// Sum (hadd) or max (hmax) of the goal facts' costs after [`explore`](Self::explore).
     pub fn goal_cost(&self) -> u32 {
-        let costs = self.goal_facts.iter().map(|&g| self.facts[g as usize].cost);
+        let costs = self
+            .parts
+            .goal_facts
+            .iter()
+            .map(|&g| self.parts.facts[g as usize].cost);
         match self.combine {
             Combine::Sum => costs.fold(0u32, |a, c| a.saturating_add(c)),
             Combine::Max => costs.max().unwrap_or(0),
@@ -305,19 +286,75 @@ impl<'t> RelaxedExploration<'t> {
     }
 
     pub fn goal_facts(&self) -> &[u32] {
-        &self.goal_facts
+        &self.parts.goal_facts
     }
 
     /// The relaxed cost of fact `f` after [`explore`](Self::explore) (`u32::MAX`: unreached).
     #[inline]
     pub fn cost(&self, f: u32) -> u32 {
-        self.facts[f as usize].cost
+        self.parts.facts[f as usize].cost
     }
 
     /// The best supporter of fact `f` (`u32::MAX` for facts true in the state).
     #[inline]
     pub fn supporter(&self, f: u32) -> u32 {
-        self.facts[f as usize].supporter
+        self.parts.facts[f as usize].supporter
+    }
+}
+
+impl ExplorationParts {
+    fn rebuild(&mut self, task: &SearchTask) {
+        let n_facts = task.num_facts();
+        let n_actions = task.num_actions();
+        let ExplorationParts {
+            ops,
+            adds,
+            precondition_of,
+            op_template,
+            no_precondition,
+            is_goal,
+            goal_facts,
+            facts,
+            op_state,
+            queue,
+        } = self;
+        no_precondition.clear();
+        ops.clear();
+        adds.clear();
+        for a in 0..n_actions {
+            if task.pre(a).is_empty() {
+                no_precondition.push(a as u32);
+            }
+            let add_lo = adds.len() as u32;
+            adds.extend_from_slice(task.add(a));
+            ops.push(OpRecord {
+                add_lo,
+                add_hi: adds.len() as u32,
+                cost: task.cost(a),
+            });
+        }
+        goal_facts.clear();
+        goal_facts.extend_from_slice(&task.ground().goal);
+        is_goal.clear();
+        is_goal.resize(n_facts, false);
+        for &g in goal_facts.iter() {
+            is_goal[g as usize] = true;
+        }
+        assert!(
+            adds.iter().all(|&f| (f as usize) < n_facts),
+            "action effects must name facts of the task"
+        );
+        op_template.clear();
+        op_template.extend((0..n_actions).map(|a| OpState {
+            unsatisfied: task.pre(a).len() as u32,
+            cost: 0,
+        }));
+        precondition_of.transpose_into(n_facts, n_actions, |a| task.pre(a));
+        op_state.clear();
+        op_state.extend_from_slice(op_template);
+        facts.clear();
+        facts.resize(n_facts, UNREACHED);
+        queue.reserve_exactly(n_facts + adds.len());
     }
 }
 

@@ -10,11 +10,11 @@
 //! one process.
 
 use super::config::{BoundSharing, ConflictMode, Variation};
-use super::growth::GrowthWorkspace;
 use super::island::IslandContext;
 use super::local::{local_search, Fitness, LocalLimits, LocalResult};
 use super::signal::{GenerationStep, IslandId};
 use super::widening::Widening;
+use super::workspace::LocalWorkspace;
 use crate::search::SharedBound;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -42,7 +42,7 @@ impl SearchJob {
         &self,
         ctx: &IslandContext,
         deadline: Option<Instant>,
-        growth: &mut GrowthWorkspace,
+        growth: &mut LocalWorkspace,
     ) -> LocalResult {
         let own;
         let bound = match ctx.config.bound_sharing {
@@ -141,7 +141,7 @@ impl OpenGeneration {
         &self,
         ctx: &IslandContext,
         j: usize,
-        growth: &mut GrowthWorkspace,
+        growth: &mut LocalWorkspace,
     ) -> Option<LocalResult> {
         if !self.wanted(ctx, j) {
             return None;
@@ -166,13 +166,10 @@ impl OpenGeneration {
         if ctx.parallel {
             (0..n)
                 .into_par_iter()
-                .map_init(
-                    || GrowthWorkspace::new(&ctx.full_view),
-                    |growth, j| self.search(ctx, j, growth),
-                )
+                .map_init(|| ctx.workspace(), |growth, j| self.search(ctx, j, growth))
                 .collect()
         } else {
-            let mut growth = GrowthWorkspace::new(&ctx.full_view);
+            let mut growth = ctx.workspace();
             (0..n).map(|j| self.search(ctx, j, &mut growth)).collect()
         }
     }

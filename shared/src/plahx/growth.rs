@@ -20,10 +20,8 @@
 //! cheaper than the parents'.
 
 use super::genome::ActionSpace;
-use super::guidance::relaxed_plan;
-use crate::heuristic::{Combine, RelaxedExploration};
-use crate::search::successor::SuccessorGenerator;
-use crate::search::SearchTask;
+use super::guidance::relaxed_plan_into;
+use super::workspace::LocalWorkspace;
 
 /// What a failed search's subspace lacks, ascending and distinct: the actions of the relaxed
 /// plans from `states` (over every action of the task) that `subspace` (ascending) does not
@@ -33,26 +31,26 @@ use crate::search::SearchTask;
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
-/// use plahx_core::plahx::{missing_actions, GrowthWorkspace};
+/// use plahx_core::plahx::{missing_actions, LocalWorkspace};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (p) (q) (r)) (:action a :parameters () :precondition (p) :effect (q)) (:action b :parameters () :precondition (q) :effect (r)))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:init (p)) (:goal (r)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
 /// let view = SearchTask::new(&g);
-/// let mut all = GrowthWorkspace::new(&view);
+/// let mut all = LocalWorkspace::new(&view);
 /// assert_eq!(missing_actions(&mut all, &[1], &[&view.initial_state()]), vec![0]); // a is missing
 /// ```
 pub fn missing_actions(
-    all_actions: &mut GrowthWorkspace,
+    all_actions: &mut LocalWorkspace,
     subspace: &[u32],
     states: &[&[u64]],
 ) -> Vec<u32> {
     let lacks = |a: &u32| subspace.binary_search(a).is_err();
-    let exploration = all_actions.exploration();
-    let mut missing: Vec<u32> = states
-        .iter()
-        .flat_map(|s| relaxed_plan(exploration, s).unwrap_or_default())
-        .filter(lacks)
-        .collect();
+    let (exploration, marks) = all_actions.exploration();
+    let mut missing: Vec<u32> = Vec::new();
+    for s in states {
+        relaxed_plan_into(exploration, s, marks, &mut missing);
+    }
+    missing.retain(lacks);
     if missing.is_empty() {
         let (view, successors, buffer) = all_actions.successors();
         for s in states {
@@ -73,7 +71,7 @@ pub fn missing_actions(
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground, search::SearchTask};
-/// use plahx_core::plahx::{plan_neighbourhood, GrowthWorkspace};
+/// use plahx_core::plahx::{plan_neighbourhood, LocalWorkspace};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b c) (link b a)) (:goal (at c)))");
 /// let g = ground(&parse_task(&d, &p).unwrap().0);
@@ -82,11 +80,11 @@ pub fn missing_actions(
 /// let mut used = plan.to_vec();
 /// used.sort_unstable();
 /// let view = SearchTask::new(&g);
-/// let mut all = GrowthWorkspace::new(&view);
+/// let mut all = LocalWorkspace::new(&view);
 /// assert_eq!(plan_neighbourhood(&mut all, &used, &plan), vec![go("b", "a")]); // the detour
 /// ```
 pub fn plan_neighbourhood(
-    all_actions: &mut GrowthWorkspace,
+    all_actions: &mut LocalWorkspace,
     subspace: &[u32],
     plan: &[u32],
 ) -> Vec<u32> {
@@ -103,43 +101,6 @@ pub fn plan_neighbourhood(
     out.sort_unstable();
     out.dedup();
     out
-}
-
-/// The view of every action that [`missing_actions`] explores, with its relaxed exploration
-/// and successor generator built on first use: one per thread and generation rather than
-/// one per failed search. Local indices of a complete view are the global ones.
-pub struct GrowthWorkspace<'v> {
-    view: &'v SearchTask<'v>,
-    exploration: Option<RelaxedExploration<'v>>,
-    successors: Option<SuccessorGenerator>,
-    applicable: Vec<u32>,
-}
-
-impl<'v> GrowthWorkspace<'v> {
-    /// `view` must hold every action of the task.
-    pub fn new(view: &'v SearchTask<'v>) -> GrowthWorkspace<'v> {
-        assert!(view.is_complete(), "growth explores over every action");
-        GrowthWorkspace {
-            view,
-            exploration: None,
-            successors: None,
-            applicable: Vec::new(),
-        }
-    }
-
-    fn exploration(&mut self) -> &mut RelaxedExploration<'v> {
-        let view = self.view;
-        self.exploration
-            .get_or_insert_with(|| RelaxedExploration::new(view, Combine::Sum))
-    }
-
-    fn successors(&mut self) -> (&SearchTask<'v>, &SuccessorGenerator, &mut Vec<u32>) {
-        let view = self.view;
-        let successors = self
-            .successors
-            .get_or_insert_with(|| SuccessorGenerator::new(view));
-        (view, successors, &mut self.applicable)
-    }
 }
 
 /// A failed member's offspring: its genome plus the non-critical `wanted` actions it lacks.
@@ -229,6 +190,7 @@ mod tests {
     use super::*;
     use crate::ground::ground;
     use crate::pddl::{parse_task, SourceFile};
+    use crate::search::SearchTask;
 
     #[test]
     fn when_the_relaxation_names_nothing_missing_the_missing_successors_are_wanted() {
@@ -251,7 +213,7 @@ mod tests {
         let mut subspace = vec![id("(use)"), id("(swap)")];
         subspace.sort_unstable();
         let view = SearchTask::new(&g);
-        let mut all = GrowthWorkspace::new(&view);
+        let mut all = LocalWorkspace::new(&view);
         let init = view.initial_state();
         assert_eq!(
             missing_actions(&mut all, &subspace, &[&init]),

@@ -83,30 +83,83 @@ impl Guidance {
 /// assert_eq!(relaxed_plan(&mut x, &view.initial_state()), Some(vec![0, 1]));
 /// ```
 pub fn relaxed_plan(exploration: &mut RelaxedExploration, state: &PackedState) -> Option<Vec<u32>> {
+    let mut plan = Vec::new();
+    relaxed_plan_into(
+        exploration,
+        state,
+        &mut RelaxedPlanMarks::default(),
+        &mut plan,
+    )
+    .then(|| {
+        plan.sort_unstable();
+        plan
+    })
+}
+
+/// Appends the actions of [`relaxed_plan`] from `state` to `plan`, unsorted, using `marks`
+/// for the facts and actions already collected; `false` (nothing appended) when some goal
+/// fact is unreachable. The form for loops that collect many relaxed plans.
+pub fn relaxed_plan_into(
+    exploration: &mut RelaxedExploration,
+    state: &PackedState,
+    marks: &mut RelaxedPlanMarks,
+    plan: &mut Vec<u32>,
+) -> bool {
     if !exploration.explore(state) {
-        return None;
+        return false;
     }
-    let mut plan: Vec<u32> = Vec::new();
-    let mut seen_fact = rustc_hash::FxHashSet::default();
-    let mut stack: Vec<u32> = exploration.goal_facts().to_vec();
-    seen_fact.extend(stack.iter().copied());
     let view = exploration.task;
-    let mut in_plan = rustc_hash::FxHashSet::default();
+    marks.start(view.num_facts(), view.num_actions());
+    let RelaxedPlanMarks {
+        fact,
+        action,
+        epoch,
+        stack,
+    } = marks;
+    let epoch = *epoch;
+    stack.clear();
+    for &g in exploration.goal_facts() {
+        if std::mem::replace(&mut fact[g as usize], epoch) != epoch {
+            stack.push(g);
+        }
+    }
     while let Some(f) = stack.pop() {
         if exploration.cost(f) == 0 {
             continue;
         }
         let a = exploration.supporter(f);
-        if !in_plan.insert(a) {
+        if std::mem::replace(&mut action[a as usize], epoch) == epoch {
             continue;
         }
         plan.push(a);
         for &p in view.pre(a as usize) {
-            if seen_fact.insert(p) {
+            if std::mem::replace(&mut fact[p as usize], epoch) != epoch {
                 stack.push(p);
             }
         }
     }
-    plan.sort_unstable();
-    Some(plan)
+    true
+}
+
+/// The marks [`relaxed_plan_into`] keeps between calls: epoch stamps per fact and action, so
+/// that starting a new relaxed plan clears nothing.
+#[derive(Default)]
+pub struct RelaxedPlanMarks {
+    fact: Vec<u32>,
+    action: Vec<u32>,
+    epoch: u32,
+    stack: Vec<u32>,
+}
+
+impl RelaxedPlanMarks {
+    fn start(&mut self, facts: usize, actions: usize) {
+        self.fact.resize(facts, 0);
+        self.action.resize(actions, 0);
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.fact.fill(0);
+            self.action.fill(0);
+            self.epoch = 1;
+        }
+    }
 }

@@ -40,6 +40,7 @@ use super::signal::{
     GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, OutputSignal,
 };
 use super::widening::Widening;
+use super::workspace::{LocalWorkspace, WorkspacePool};
 use crate::ground::GroundTask;
 use crate::search::{SearchTask, SharedBound};
 use rand::{Rng, SeedableRng};
@@ -80,6 +81,8 @@ pub struct IslandContext<'t> {
     pub guidance: Guidance,
     /// The expansion budgets of the run.
     pub budgets: Budgets,
+    /// The memory of finished local searches, which the next generation's threads reuse.
+    pub workspaces: WorkspacePool,
 }
 
 impl<'t> IslandContext<'t> {
@@ -110,7 +113,14 @@ impl<'t> IslandContext<'t> {
             parallel: config.threads > 1,
             budgets: Budgets::new(config, &guidance, task.actions.len()),
             guidance,
+            workspaces: WorkspacePool::default(),
         }
+    }
+
+    /// A workspace for this thread's local searches, in the memory an earlier one left in
+    /// the pool, which it returns there when dropped.
+    pub fn workspace(&self) -> LocalWorkspace<'_> {
+        LocalWorkspace::pooled(&self.full_view, &self.workspaces)
     }
 
     pub fn with_cancel(mut self, cancel: Arc<AtomicBool>) -> Self {

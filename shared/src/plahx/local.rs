@@ -6,10 +6,12 @@
 
 use super::config::LocalAlgorithm;
 use super::conflicts::ConflictEvent;
-use super::growth::{missing_actions, plan_neighbourhood, GrowthWorkspace};
+use super::growth::{missing_actions, plan_neighbourhood};
+use super::workspace::{ff_in, LocalParts, LocalWorkspace};
 use crate::ground::GroundTask;
-use crate::heuristic::FfHeuristic;
-use crate::search::{astar, gbfs, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound};
+use crate::search::{
+    astar_in, gbfs_in, Outcome, SearchOptions, SearchStats, SearchTask, SharedBound,
+};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -82,7 +84,7 @@ pub struct LocalLimits {
 ///
 /// ```
 /// # use plahx_core::{pddl::{parse_task, SourceFile}, ground::ground};
-/// use plahx_core::plahx::{local_search, GrowthWorkspace, LocalLimits};
+/// use plahx_core::plahx::{local_search, LocalLimits, LocalWorkspace};
 /// use plahx_core::search::{SearchTask, SharedBound};
 /// # let d = SourceFile::new("d", "(define (domain d) (:predicates (at ?x) (link ?x ?y)) (:action go :parameters (?x ?y) :precondition (and (at ?x) (link ?x ?y)) :effect (and (at ?y) (not (at ?x)))))");
 /// # let p = SourceFile::new("p", "(define (problem p) (:domain d) (:objects a b c) (:init (at a) (link a b) (link b c)) (:goal (at c)))");
@@ -91,10 +93,10 @@ pub struct LocalLimits {
 ///     observe_conflicts: false, algorithm: Default::default(), grow: false };
 /// let all: Vec<u32> = (0..g.actions.len() as u32).collect();
 /// let view = SearchTask::new(&g);
-/// let mut growth = GrowthWorkspace::new(&view);
-/// let unbounded = local_search(&g, &all, &SharedBound::unbounded(), &limits, &mut growth);
+/// let mut workspace = LocalWorkspace::new(&view);
+/// let unbounded = local_search(&g, &all, &SharedBound::unbounded(), &limits, &mut workspace);
 /// assert_eq!(unbounded.fitness.score, 2);
-/// let pruned = local_search(&g, &all, &SharedBound::new(2), &limits, &mut growth);
+/// let pruned = local_search(&g, &all, &SharedBound::new(2), &limits, &mut workspace);
 /// assert!(pruned.plan.is_none()); // f ≥ f_global pruned
 /// ```
 pub fn local_search(
@@ -102,10 +104,11 @@ pub fn local_search(
     subspace: &[u32],
     bound: &SharedBound,
     limits: &LocalLimits,
-    growth: &mut GrowthWorkspace,
+    workspace: &mut LocalWorkspace,
 ) -> LocalResult {
-    let view = SearchTask::restricted(task, subspace);
-    let mut h = FfHeuristic::new(&view);
+    let parts = &mut workspace.local;
+    let view = SearchTask::restricted_in(task, subspace, std::mem::take(&mut parts.view));
+    let mut h = ff_in(&view, parts);
     let observe_conflicts = limits.observe_conflicts;
     let greedy = limits.algorithm == LocalAlgorithm::Gbfs;
     let options = SearchOptions {
@@ -121,12 +124,15 @@ pub fn local_search(
         keep_closest: limits.grow,
     };
     let r = if greedy {
-        gbfs(&view, &mut h, &options)
+        gbfs_in(&view, &mut h, &options, &mut parts.search)
     } else {
-        astar(&view, &mut h, &options)
+        astar_in(&view, &mut h, &options, &mut parts.search)
     };
+    // The heuristic borrows the view: its memory goes back first.
+    parts.ff = h.into_parts();
+    parts.view = view.into_parts();
     let events = if observe_conflicts {
-        search_conflicts(task, subspace, &r.expanded_ops)
+        conflicts_in(task, subspace, &r.expanded_ops, parts)
     } else {
         Vec::new()
     };
@@ -143,7 +149,7 @@ pub fn local_search(
     );
     let wanted = match &plan {
         _ if !limits.grow || interrupted => Vec::new(),
-        Some((steps, _)) => plan_neighbourhood(growth, subspace, steps),
+        Some((steps, _)) => plan_neighbourhood(workspace, subspace, steps),
         None => {
             let states: Vec<&[u64]> = r
                 .closest
@@ -151,7 +157,7 @@ pub fn local_search(
                 .chain(&r.dead_ends)
                 .map(Vec::as_slice)
                 .collect();
-            missing_actions(growth, subspace, &states)
+            missing_actions(workspace, subspace, &states)
         }
     };
     let fitness = Fitness {
@@ -194,17 +200,32 @@ pub fn search_conflicts(
     subspace: &[u32],
     expanded_ops: &[u32],
 ) -> Vec<ConflictEvent> {
-    // (fact, subspace action needing it), sorted: one allocation instead of a map of lists.
-    let mut needs: Vec<(u32, u32)> = subspace
-        .iter()
-        .flat_map(|&b| task.actions[b as usize].pre.iter().map(move |&p| (p, b)))
-        .collect();
+    conflicts_in(task, subspace, expanded_ops, &mut LocalParts::default())
+}
+
+/// [`search_conflicts`] with its scratch in `parts`.
+fn conflicts_in(
+    task: &GroundTask,
+    subspace: &[u32],
+    expanded_ops: &[u32],
+    parts: &mut LocalParts,
+) -> Vec<ConflictEvent> {
+    // (fact, subspace action needing it), sorted: one buffer instead of a map of lists.
+    let needs = &mut parts.needs;
+    needs.clear();
+    needs.extend(
+        subspace
+            .iter()
+            .flat_map(|&b| task.actions[b as usize].pre.iter().map(move |&p| (p, b))),
+    );
     needs.sort_unstable();
-    let mut deleters = expanded_ops.to_vec();
+    let deleters = &mut parts.deleters;
+    deleters.clear();
+    deleters.extend_from_slice(expanded_ops);
     deleters.sort_unstable();
     deleters.dedup();
     let mut out = Vec::new();
-    for k in deleters {
+    for &k in deleters.iter() {
         for &f in &task.actions[k as usize].del {
             let from = needs.partition_point(|&(p, _)| p < f);
             let needers = needs[from..].iter().take_while(|&&(p, _)| p == f);

@@ -42,6 +42,7 @@ pub mod seeding;
 pub mod signal;
 pub mod topology;
 pub mod widening;
+pub mod workspace;
 
 pub use archipelago::{evolve_islands, island_sizes, Archipelago, LocalArchipelago};
 pub use config::{
@@ -54,10 +55,8 @@ pub use effort::Budgets;
 pub use error::{ErrorClass, PlahxError};
 pub use generation::{OpenGeneration, SearchJob, SearchOutcome};
 pub use genome::{weighted_sample, ActionSpace};
-pub use growth::{
-    around_plan, grown, missing_actions, plan_genome, plan_neighbourhood, GrowthWorkspace,
-};
-pub use guidance::{relaxed_plan, Guidance};
+pub use growth::{around_plan, grown, missing_actions, plan_genome, plan_neighbourhood};
+pub use guidance::{relaxed_plan, relaxed_plan_into, Guidance, RelaxedPlanMarks};
 pub use island::{needs_guidance, Island, IslandContext, Member};
 pub use local::{local_search, search_conflicts, Fitness, LocalLimits, LocalResult};
 pub use memo::{subspace_key, Memo, MemoEntry};
@@ -74,6 +73,7 @@ pub use signal::{
 };
 pub use topology::Topology;
 pub use widening::{Widening, PATIENCE, WIDENING_STEPS};
+pub use workspace::LocalWorkspace;
 
 #[cfg(test)]
 mod tests;

@@ -12,15 +12,14 @@
 //! soon as the best open f reaches the bound. A plan found lowers the bound to its cost, so
 //! concurrent searches only look for cheaper plans.
 
+use super::memory::SearchMemory;
 use super::registry::StateRegistry;
-use super::successor::SuccessorGenerator;
 use super::{
     extract_plan, Found, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask, Trace,
     Watchdog,
 };
 use crate::heuristic::Heuristic;
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 const DEAD: u32 = u32::MAX;
 
@@ -44,25 +43,43 @@ const DEAD: u32 = u32::MAX;
 /// assert_eq!(g.actions[plan[0] as usize].name, "(go a b)");
 /// ```
 pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -> SearchResult {
+    astar_in(task, h, options, &mut SearchMemory::default())
+}
+
+/// [`astar`] in `memory`'s buffers (see [`SearchMemory`]): the same search, without the
+/// allocations when `memory` has served a search of this size before.
+pub fn astar_in(
+    task: &SearchTask,
+    h: &mut dyn Heuristic,
+    options: &SearchOptions,
+    memory: &mut SearchMemory,
+) -> SearchResult {
     let started = std::time::Instant::now();
     let mut watchdog = Watchdog::new(options);
     let mut stats = SearchStats::default();
-    let words = task.words();
-    let mut registry = StateRegistry::new(words);
-    let successors = SuccessorGenerator::new(task);
-    let mut g_of: Vec<u32> = Vec::new();
-    let mut h_of: Vec<u32> = Vec::new();
-    let mut parent: Vec<u32> = Vec::new();
-    let mut op: Vec<u32> = Vec::new();
-    let mut closed: Vec<bool> = Vec::new();
-    let mut open: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
-    let mut trace = Trace::new(task.num_actions(), options.record_expanded_ops);
+    memory.reset(task, options.record_expanded_ops);
+    let SearchMemory {
+        registry,
+        successors,
+        trace,
+        g_of,
+        h_of,
+        parent,
+        op,
+        closed,
+        dead_ends,
+        open,
+        current,
+        next,
+        applicable,
+        ..
+    } = memory;
     let bound = || -> u32 { options.bound.as_ref().map_or(u32::MAX, |b| b.get()) };
     let key = |g: u32, h: u32| ((g as u64 + h as u64) << 32) | h as u64;
 
-    let init = task.initial_state();
-    registry.insert(&init);
-    let h0 = h.evaluate(&init);
+    task.initial_state_into(current);
+    registry.insert(current);
+    let h0 = h.evaluate(current);
     stats.evaluated += 1;
     stats.initial_h = h0;
     stats.min_h = h0;
@@ -74,7 +91,6 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     // The state of lowest finite h, the deepest of them on a plateau (state 0 until one is
     // finite).
     let mut closest: u32 = 0;
-    let mut dead_ends: Vec<u32> = Vec::new();
     let finish = |outcome: Outcome,
                   stats: SearchStats,
                   registry: &StateRegistry,
@@ -93,10 +109,10 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
         return finish(
             Outcome::Exhausted,
             stats,
-            &registry,
-            &trace,
+            registry,
+            trace,
             closest,
-            &dead_ends,
+            dead_ends,
         );
     };
     if h0 >= bound() {
@@ -104,17 +120,14 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
         return finish(
             Outcome::BoundExhausted,
             stats,
-            &registry,
-            &trace,
+            registry,
+            trace,
             closest,
-            &dead_ends,
+            dead_ends,
         );
     }
     open.push(Reverse((key(0, h0), 0)));
 
-    let mut current = vec![0u64; words];
-    let mut next = vec![0u64; words];
-    let mut applicable: Vec<u32> = Vec::new();
     let mut pruned_any = false;
     while let Some(Reverse((k, id))) = open.pop() {
         let s = id as usize;
@@ -128,48 +141,48 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
             return finish(
                 Outcome::BoundExhausted,
                 stats,
-                &registry,
-                &trace,
+                registry,
+                trace,
                 closest,
-                &dead_ends,
+                dead_ends,
             );
         }
         closed[s] = true;
         current.copy_from_slice(registry.get(id));
-        if task.is_goal(&current) {
-            let plan = extract_plan(task, &parent, &op, id);
+        if task.is_goal(current) {
+            let plan = extract_plan(task, parent, op, id);
             if let Some(b) = &options.bound {
                 b.offer(g);
             }
             return finish(
                 Outcome::Solved { plan, cost: g },
                 stats,
-                &registry,
-                &trace,
+                registry,
+                trace,
                 closest,
-                &dead_ends,
+                dead_ends,
             );
         }
         let wd = watchdog.check(stats.expanded, || {
             registry.bytes() + g_of.capacity() * 17 + open.capacity() * 16
         });
         if let Some(stop) = wd {
-            return finish(stop, stats, &registry, &trace, closest, &dead_ends);
+            return finish(stop, stats, registry, trace, closest, dead_ends);
         }
         stats.expanded += 1;
         if s != 0 {
             trace.expanded_via(op[s]);
         }
-        successors.applicable(task, &current, &mut applicable);
-        for &a in &applicable {
+        successors.applicable(task, current, applicable);
+        for &a in applicable.iter() {
             trace.applied.insert(a);
-            task.apply_into(a as usize, &current, &mut next);
+            task.apply_into(a as usize, current, next);
             stats.generated += 1;
             let new_g = g + task.cost(a as usize);
-            let (sid, is_new) = registry.insert(&next);
+            let (sid, is_new) = registry.insert(next);
             let t = sid as usize;
             if is_new {
-                let hv = h.evaluate(&next);
+                let hv = h.evaluate(next);
                 stats.evaluated += 1;
                 g_of.push(new_g);
                 parent.push(id);
@@ -219,5 +232,5 @@ pub fn astar(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) 
     } else {
         Outcome::Exhausted
     };
-    finish(outcome, stats, &registry, &trace, closest, &dead_ends)
+    finish(outcome, stats, registry, trace, closest, dead_ends)
 }

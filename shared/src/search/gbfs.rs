@@ -7,15 +7,14 @@
 //! one popped less often; each time a new best h is found, the preferred list gets a boost of
 //! 1000 pops. Duplicates are not reopened: GBFS does not promise optimal plans.
 
+use super::memory::SearchMemory;
 use super::registry::StateRegistry;
-use super::successor::SuccessorGenerator;
 use super::{
     extract_plan, Found, Outcome, SearchOptions, SearchResult, SearchStats, SearchTask, Trace,
     Watchdog,
 };
 use crate::heuristic::Heuristic;
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 const BOOST: i64 = 1000;
 
@@ -37,19 +36,39 @@ const BOOST: i64 = 1000;
 /// assert_eq!(gbfs(&view, h.as_mut(), &opts).plan().unwrap().len(), 2);
 /// ```
 pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -> SearchResult {
+    gbfs_in(task, h, options, &mut SearchMemory::default())
+}
+
+/// [`gbfs`] in `memory`'s buffers (see [`SearchMemory`]): the same search, without the
+/// allocations when `memory` has served a search of this size before.
+pub fn gbfs_in(
+    task: &SearchTask,
+    h: &mut dyn Heuristic,
+    options: &SearchOptions,
+    memory: &mut SearchMemory,
+) -> SearchResult {
     let started = std::time::Instant::now();
     let mut watchdog = Watchdog::new(options);
     let mut stats = SearchStats::default();
-    let words = task.words();
-    let mut registry = StateRegistry::new(words);
-    let successors = SuccessorGenerator::new(task);
-    let mut g_of: Vec<u32> = Vec::new();
-    let mut parent: Vec<u32> = Vec::new();
-    let mut op: Vec<u32> = Vec::new();
-    let mut trace = Trace::new(task.num_actions(), options.record_expanded_ops);
-    // Entries: (h of parent, insertion order) → (parent id, action).
-    type Entry = Reverse<(u32, u64, u32, u32)>;
-    let mut lists: [BinaryHeap<Entry>; 2] = [BinaryHeap::new(), BinaryHeap::new()];
+    memory.reset(task, options.record_expanded_ops);
+    // Open-list entries: (h of parent, insertion order) → (parent id, action).
+    let SearchMemory {
+        registry,
+        successors,
+        trace,
+        g_of,
+        parent,
+        op,
+        dead_ends,
+        lists,
+        current,
+        next,
+        parent_state,
+        applicable,
+        preferred,
+        is_preferred,
+        ..
+    } = memory;
     let mut priority: [i64; 2] = [0, 0];
     let mut seq: u64 = 0;
     let mut best_h = u32::MAX;
@@ -57,7 +76,6 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
     // The state of lowest finite h, the deepest of them on a plateau (state 0 until one is
     // finite): where the search got furthest, whose missing successors growth reads.
     let mut closest: u32 = 0;
-    let mut dead_ends: Vec<u32> = Vec::new();
     // With a cost bound (f_global), states with g + h ≥ bound are dropped: bounded-cost
     // greedy search, which may only return a plan cheaper than the bound.
     let bound = || -> u32 { options.bound.as_ref().map_or(u32::MAX, |b| b.get()) };
@@ -76,23 +94,19 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
         trace.finish(task, outcome, stats, started, options.keep_closest, found)
     };
 
-    let mut current = task.initial_state();
-    let mut next = vec![0u64; words];
-    let mut applicable: Vec<u32> = Vec::new();
-    let mut preferred: Vec<u32> = Vec::new();
-    let mut is_preferred = vec![false; task.num_actions()];
+    task.initial_state_into(current);
     // The state to expand: (id, parent, action) — the initial state first.
     let mut pending: Option<(u32, u32)> = None;
     loop {
         // Materialise the state of the popped entry (or the initial state).
         let (id, is_new) = match pending {
-            None => registry.insert(&current),
+            None => registry.insert(current),
             Some((par, a)) => {
-                let pstate = registry.get(par).to_vec();
-                task.apply_into(a as usize, &pstate, &mut next);
+                parent_state.copy_from_slice(registry.get(par));
+                task.apply_into(a as usize, parent_state, next);
                 stats.generated += 1;
-                std::mem::swap(&mut current, &mut next);
-                registry.insert(&current)
+                std::mem::swap(current, next);
+                registry.insert(current)
             }
         };
         let mut expand = false;
@@ -104,7 +118,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
             g_of.push(g);
             parent.push(par);
             op.push(a);
-            let hv = h.evaluate(&current);
+            let hv = h.evaluate(current);
             stats.evaluated += 1;
             if pending.is_none() {
                 stats.initial_h = hv;
@@ -125,18 +139,18 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                         stats.min_h = Some(hv);
                         closest = id;
                     }
-                    if task.is_goal(&current) {
-                        let plan = extract_plan(task, &parent, &op, id);
+                    if task.is_goal(current) {
+                        let plan = extract_plan(task, parent, op, id);
                         if let Some(b) = &options.bound {
                             b.offer(g);
                         }
                         return finish(
                             Outcome::Solved { plan, cost: g },
                             stats,
-                            &registry,
-                            &trace,
+                            registry,
+                            trace,
                             closest,
-                            &dead_ends,
+                            dead_ends,
                         );
                     }
                     if hv < best_h {
@@ -150,21 +164,21 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                             + g_of.capacity() * 12
                             + (lists[0].len() + lists[1].len()) * 24
                     }) {
-                        return finish(stop, stats, &registry, &trace, closest, &dead_ends);
+                        return finish(stop, stats, registry, trace, closest, dead_ends);
                     }
                     stats.expanded += 1;
                     if a != u32::MAX {
                         trace.expanded_via(a);
                     }
                     expand = true;
-                    successors.applicable(task, &current, &mut applicable);
+                    successors.applicable(task, current, applicable);
                     if options.preferred_operators {
-                        h.preferred(&mut preferred);
-                        for &p in &preferred {
+                        h.preferred(preferred);
+                        for &p in preferred.iter() {
                             is_preferred[p as usize] = true;
                         }
                     }
-                    for &a in &applicable {
+                    for &a in applicable.iter() {
                         trace.applied.insert(a);
                         seq += 1;
                         lists[0].push(Reverse((hv, seq, id, a)));
@@ -172,7 +186,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                             lists[1].push(Reverse((hv, seq, id, a)));
                         }
                     }
-                    for &p in &preferred {
+                    for &p in preferred.iter() {
                         is_preferred[p as usize] = false;
                     }
                 }
@@ -187,7 +201,7 @@ pub fn gbfs(task: &SearchTask, h: &mut dyn Heuristic, options: &SearchOptions) -
                 } else {
                     Outcome::Exhausted
                 };
-                return finish(outcome, stats, &registry, &trace, closest, &dead_ends);
+                return finish(outcome, stats, registry, trace, closest, dead_ends);
             }
             (false, true) => 0,
             (true, false) => 1,

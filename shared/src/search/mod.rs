@@ -9,14 +9,16 @@
 pub mod astar;
 pub mod elimination;
 pub mod gbfs;
+pub mod memory;
 pub mod registry;
 pub mod successor;
 pub mod task;
 
-pub use astar::astar;
+pub use astar::{astar, astar_in};
 pub use elimination::eliminate_redundant_actions;
-pub use gbfs::gbfs;
-pub use task::SearchTask;
+pub use gbfs::{gbfs, gbfs_in};
+pub use memory::SearchMemory;
+pub use task::{SearchTask, ViewParts};
 
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -249,16 +251,21 @@ pub(crate) struct Found<'a> {
     pub dead_ends: &'a [u32],
 }
 
+#[derive(Default)]
 pub(crate) struct Trace {
     pub(crate) applied: ActionSet,
     expanded_ops: Option<ActionSet>,
 }
 
 impl Trace {
-    pub(crate) fn new(actions: usize, record_expanded_ops: bool) -> Trace {
-        Trace {
-            applied: ActionSet::new(actions),
-            expanded_ops: record_expanded_ops.then(|| ActionSet::new(actions)),
+    /// Empties the trace for a search over `actions` local actions; `record_expanded_ops`
+    /// also records the actions that generated expanded states.
+    pub(crate) fn reset(&mut self, actions: usize, record_expanded_ops: bool) {
+        self.applied.reset(actions);
+        match (&mut self.expanded_ops, record_expanded_ops) {
+            (Some(e), true) => e.reset(actions),
+            (e, true) => *e = Some(ActionSet::new(actions)),
+            (e, false) => *e = None,
         }
     }
 
@@ -322,6 +329,7 @@ impl Trace {
 }
 
 /// A bitset over local action indices.
+#[derive(Default)]
 pub(crate) struct ActionSet(Vec<u64>);
 
 impl ActionSet {

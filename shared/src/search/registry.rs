@@ -86,6 +86,7 @@ fn hash_words(s: &[u64]) -> u64 {
 /// assert_eq!(r.insert(&[0b101]), (0, false));
 /// assert_eq!(r.get(1), &[0b100]);
 /// ```
+#[derive(Default)]
 pub struct StateRegistry {
     words: usize,
     arena: Vec<u64>,
@@ -102,13 +103,20 @@ impl StateRegistry {
     }
 
     /// Words per state.
+    /// Forgets every state and switches to states of `words` words, keeping the capacity.
+    pub fn reset(&mut self, words: usize) {
+        self.words = words;
+        self.arena.clear();
+        self.table.clear();
+    }
+
     pub fn words(&self) -> usize {
         self.words
     }
 
     /// Number of distinct states registered.
     pub fn len(&self) -> usize {
-        self.arena.len() / self.words
+        self.arena.len() / self.words.max(1)
     }
 
     pub fn is_empty(&self) -> bool {

@@ -11,53 +11,68 @@
 use super::registry::{holds, PackedState};
 use super::task::SearchTask;
 
+#[derive(Default)]
 pub struct SuccessorGenerator {
     always: Vec<u32>,
     offsets: Vec<u32>,
     bucket: Vec<u32>,
     trigger_mask: Vec<u64>,
+    /// Scratch of [`rebuild`](Self::rebuild): per fact, how many actions need it; per action,
+    /// its trigger fact.
+    usage: Vec<u32>,
+    trigger: Vec<u32>,
 }
 
 impl SuccessorGenerator {
     pub fn new(task: &SearchTask) -> SuccessorGenerator {
+        let mut generator = SuccessorGenerator::default();
+        generator.rebuild(task);
+        generator
+    }
+
+    /// Rebuilds the generator for `task` in place, reusing its buffers (a thread running
+    /// many local searches builds one generator per search).
+    pub fn rebuild(&mut self, task: &SearchTask) {
         let n_facts = task.num_facts();
-        let mut usage = vec![0u32; n_facts];
+        let SuccessorGenerator {
+            always,
+            offsets,
+            bucket,
+            trigger_mask,
+            usage,
+            trigger,
+        } = self;
+        refill(usage, n_facts, 0);
         for a in 0..task.num_actions() {
             for &f in task.pre(a) {
                 usage[f as usize] += 1;
             }
         }
-        let mut always = Vec::new();
-        let mut trigger = vec![u32::MAX; task.num_actions()];
-        let mut counts = vec![0u32; n_facts + 1];
+        always.clear();
+        refill(trigger, task.num_actions(), u32::MAX);
+        refill(offsets, n_facts + 1, 0);
         for (a, t) in trigger.iter_mut().enumerate() {
             match task.pre(a).iter().min_by_key(|&&f| (usage[f as usize], f)) {
                 Some(&f) => {
                     *t = f;
-                    counts[f as usize + 1] += 1;
+                    offsets[f as usize + 1] += 1;
                 }
                 None => always.push(a as u32),
             }
         }
-        for i in 1..counts.len() {
-            counts[i] += counts[i - 1];
+        for i in 1..offsets.len() {
+            offsets[i] += offsets[i - 1];
         }
-        let offsets = counts.clone();
-        let mut fill = counts;
-        let mut bucket = vec![0u32; task.num_actions() - always.len()];
-        let mut trigger_mask = vec![0u64; task.words()];
+        // `usage` becomes each bucket's fill position.
+        usage.copy_from_slice(&offsets[..n_facts]);
+        refill(bucket, task.num_actions() - always.len(), 0);
+        refill(trigger_mask, task.words(), 0);
         for (a, &t) in trigger.iter().enumerate() {
             if t != u32::MAX {
-                bucket[fill[t as usize] as usize] = a as u32;
-                fill[t as usize] += 1;
+                bucket[usage[t as usize] as usize] = a as u32;
+                usage[t as usize] += 1;
                 trigger_mask[(t >> 6) as usize] |= 1 << (t & 63);
             }
-        }
-        SuccessorGenerator {
-            always,
-            offsets,
-            bucket,
-            trigger_mask,
         }
     }
 
@@ -87,4 +102,10 @@ impl SuccessorGenerator {
             .iter()
             .all(|&a| task.pre(a as usize).iter().all(|&f| holds(state, f))));
     }
+}
+
+/// `v` as `n` copies of `value`, in its own capacity.
+fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
+    v.clear();
+    v.resize(n, value);
 }

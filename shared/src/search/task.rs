@@ -19,15 +19,24 @@ pub struct Rows {
 impl Rows {
     /// Rows `0..n` given by `row`, in one allocation per array (sizes are summed first).
     pub fn from_fn<'a>(n: usize, row: impl Fn(usize) -> &'a [u32]) -> Rows {
+        let mut rows = Rows::default();
+        rows.refill(n, row);
+        rows
+    }
+
+    /// Rows `0..n` given by `row`, in this value's buffers (sizes are summed first).
+    pub fn refill<'a>(&mut self, n: usize, row: impl Fn(usize) -> &'a [u32]) {
         let total: usize = (0..n).map(|i| row(i).len()).sum();
-        let mut offsets = Vec::with_capacity(n + 1);
-        let mut data = Vec::with_capacity(total);
-        offsets.push(0);
+        self.offsets.clear();
+        self.offsets.reserve(n + 1);
+        self.data.clear();
+        self.data.reserve(total);
+        self.offsets.push(0);
         for i in 0..n {
-            data.extend_from_slice(row(i));
-            offsets.push(data.len() as u32);
+            // Rows are a few entries: a copy loop beats a call to memmove.
+            self.data.extend(row(i).iter().copied());
+            self.offsets.push(self.data.len() as u32);
         }
-        Rows { offsets, data }
     }
 
     /// The transpose of `n_sources` rows given by `source`: row `t` of the result lists, in
@@ -46,24 +55,41 @@ impl Rows {
         n_sources: usize,
         source: impl Fn(usize) -> &'a [u32],
     ) -> Rows {
-        let mut offsets = vec![0u32; n_targets + 1];
+        let mut rows = Rows::default();
+        rows.transpose_into(n_targets, n_sources, source);
+        rows
+    }
+
+    /// As [`transposed`](Self::transposed), in this value's buffers.
+    pub fn transpose_into<'a>(
+        &mut self,
+        n_targets: usize,
+        n_sources: usize,
+        source: impl Fn(usize) -> &'a [u32],
+    ) {
+        // Counted two places up, the prefix sums leave offsets[t + 1] at the start of row t:
+        // the cursor that filling row t advances to its end, which is offsets[t + 1]'s value.
+        let Rows { offsets, data } = self;
+        offsets.clear();
+        offsets.resize(n_targets + 2, 0);
         for s in 0..n_sources {
             for &t in source(s) {
-                offsets[t as usize + 1] += 1;
+                offsets[t as usize + 2] += 1;
             }
         }
-        for i in 1..offsets.len() {
+        for i in 2..offsets.len() {
             offsets[i] += offsets[i - 1];
         }
-        let mut fill = offsets[..n_targets].to_vec();
-        let mut data = vec![0u32; offsets[n_targets] as usize];
+        data.clear();
+        data.resize(offsets[n_targets + 1] as usize, 0);
         for s in 0..n_sources {
             for &t in source(s) {
-                data[fill[t as usize] as usize] = s as u32;
-                fill[t as usize] += 1;
+                let cursor = &mut offsets[t as usize + 1];
+                data[*cursor as usize] = s as u32;
+                *cursor += 1;
             }
         }
-        Rows { offsets, data }
+        offsets.truncate(n_targets + 1);
     }
 
     #[inline(always)]
@@ -94,6 +120,17 @@ impl Rows {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// What a [`SearchTask`] owns, without the ground task it views.
+#[derive(Default)]
+pub struct ViewParts {
+    actions: Vec<u32>,
+    pre: Rows,
+    pre_neg: Rows,
+    add: Rows,
+    del: Rows,
+    cost: Vec<u32>,
 }
 
 /// A ground task prepared for search.
@@ -128,22 +165,59 @@ impl<'g> SearchTask<'g> {
     /// assert_eq!(g.actions[view.global_action(0) as usize].name, "(a o2)");
     /// ```
     pub fn restricted(ground: &'g GroundTask, subset: &[u32]) -> SearchTask<'g> {
-        let mut actions: Vec<u32> = subset.to_vec();
+        SearchTask::restricted_in(ground, subset, ViewParts::default())
+    }
+
+    /// As [`restricted`](Self::restricted), in the memory of an earlier view
+    /// ([`into_parts`](Self::into_parts)): a thread that builds one view per local search
+    /// allocates only when a subspace outgrows the earlier ones.
+    pub fn restricted_in(
+        ground: &'g GroundTask,
+        subset: &[u32],
+        parts: ViewParts,
+    ) -> SearchTask<'g> {
+        let ViewParts {
+            mut actions,
+            mut pre,
+            mut pre_neg,
+            mut add,
+            mut del,
+            mut cost,
+        } = parts;
+        actions.clear();
+        actions.extend_from_slice(subset);
         actions.sort_unstable();
         actions.dedup();
-        let a = |i: &u32| &ground.actions[*i as usize];
         let at = |k: usize| &ground.actions[actions[k] as usize];
         let n = actions.len();
+        pre.refill(n, |k| &at(k).pre);
+        pre_neg.refill(n, |k| &at(k).pre_neg);
+        add.refill(n, |k| &at(k).add);
+        del.refill(n, |k| &at(k).del);
+        cost.clear();
+        cost.extend((0..n).map(|k| at(k).cost));
         SearchTask {
             ground,
-            pre: Rows::from_fn(n, |k| &at(k).pre),
-            pre_neg: Rows::from_fn(n, |k| &at(k).pre_neg),
-            add: Rows::from_fn(n, |k| &at(k).add),
-            del: Rows::from_fn(n, |k| &at(k).del),
-            cost: actions.iter().map(|i| a(i).cost).collect(),
-            has_negative_preconditions: actions.iter().any(|i| !a(i).pre_neg.is_empty()),
+            pre,
+            pre_neg,
+            add,
+            del,
+            cost,
+            has_negative_preconditions: (0..n).any(|k| !at(k).pre_neg.is_empty()),
             words: words_for(ground.facts.len()),
             actions,
+        }
+    }
+
+    /// The view's memory, for [`restricted_in`](Self::restricted_in).
+    pub fn into_parts(self) -> ViewParts {
+        ViewParts {
+            actions: self.actions,
+            pre: self.pre,
+            pre_neg: self.pre_neg,
+            add: self.add,
+            del: self.del,
+            cost: self.cost,
         }
     }
 
@@ -207,6 +281,15 @@ impl<'g> SearchTask<'g> {
 
     pub fn initial_state(&self) -> Vec<u64> {
         pack(&self.ground.init, self.words)
+    }
+
+    /// s_I written into `state` (resized to [`words`](Self::words)).
+    pub fn initial_state_into(&self, state: &mut Vec<u64>) {
+        state.clear();
+        state.resize(self.words, 0);
+        for &f in &self.ground.init {
+            set(state, f);
+        }
     }
 
     #[inline]
