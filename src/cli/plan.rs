@@ -119,6 +119,11 @@ pub(crate) struct PlahxFlags {
     /// [default: 1].
     #[arg(long, value_name = "N")]
     stall_generations: Option<usize>,
+    /// When no plan exists after N generations, each island's last member takes the genome
+    /// of a greedy probe's plan (GBFS over all actions, one local budget), 0 = never
+    /// [default: 4; paper: 0].
+    #[arg(long, value_name = "N")]
+    rescue_after: Option<u32>,
     /// Keep redundant plan steps (no greedy action elimination before archiving).
     #[arg(long)]
     no_elimination: bool,
@@ -232,7 +237,8 @@ impl PlahxFlags {
              weight_floor => weight_floor, islands => islands, migrate_every => migrate_every,
              migrants => migrants, replace_rate => replace_rate, seed => seed, threads => threads,
              local_expansions => local_expansions, population_expansions => population_expansions,
-             polish_expansions => polish_expansions, stall_generations => stall_generations);
+             polish_expansions => polish_expansions, stall_generations => stall_generations,
+             rescue_after => rescue_after);
         self.set_strategies(&mut c);
         if let Some(b) = &self.bound_sharing {
             c.bound_sharing = if b == "immediate" {
@@ -536,6 +542,9 @@ fn emit_with(a: &PlanArgs, r: &PlanReport, json: Option<&serde_json::Value>) -> 
                 }
                 Some(plahx_core::plahx::PlanSource::Fallback) => "the full-space fallback".into(),
                 Some(plahx_core::plahx::PlanSource::Polish) => "the polishing search".into(),
+                Some(plahx_core::plahx::PlanSource::Probe) => {
+                    "the greedy probe (the population found no cheaper plan)".into()
+                }
                 None => "nobody".into(),
             };
             eprintln!(

@@ -37,6 +37,7 @@
 //! local_search = "anytime" # or "astar" (the paper): GBFS first, then A* and bounded GBFS under f_global
 //! effort = "scaled"        # or "fixed": budgets follow |A| and hFF(s_I)
 //! stall_generations = 1    # stop after this many generations without a cheaper plan, 0 = off
+//! rescue_after = 4         # no plan after this many generations: one genome from a greedy probe, 0 = off
 //! fallback_search = "gbfs" # or "astar"
 //! eliminate_redundant = true # drop redundant plan steps before archiving
 //! paper = false            # true: start from the paper's configuration (see above)
@@ -295,6 +296,9 @@ pub struct PlahxConfig {
     /// Once a plan exists, stop after this many generations in a row that found no cheaper
     /// one (0 = never: the paper's N_stop and M decide).
     pub stall_generations: usize,
+    /// After this many generations in which no island found a plan, every island's last
+    /// member takes the genome of a greedy probe's plan (`rescue.rs`); 0 = never.
+    pub rescue_after: u32,
     /// The search the fallback runs.
     pub fallback_search: FallbackSearch,
     /// Remove redundant steps from every plan before it enters the archive (greedy action
@@ -341,6 +345,7 @@ impl Default for PlahxConfig {
             local_search: LocalSearch::Anytime,
             effort: Effort::Scaled,
             stall_generations: 1,
+            rescue_after: 4,
             fallback_search: FallbackSearch::Gbfs,
             eliminate_redundant: true,
             paper: false,
@@ -370,6 +375,7 @@ impl PlahxConfig {
             local_search: LocalSearch::Astar,
             effort: Effort::Fixed,
             stall_generations: 0,
+            rescue_after: 0,
             stop_after: 2,
             fallback_search: FallbackSearch::Astar,
             eliminate_redundant: false,

@@ -17,6 +17,7 @@ use super::migration::Router;
 use super::report::{
     process_cpu_seconds, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits, StopReason,
 };
+use super::rescue::greedy_probe;
 use super::signal::{GenerationStats, GenerationStep, IslandId, IslandReport, OutputSignal};
 use super::widening::Widening;
 use crate::ground::GroundTask;
@@ -462,16 +463,34 @@ impl<'t> Driver<'t> {
     }
 
     fn finish(mut self) -> PlahxReport {
+        self.report.probe_cost = self.rescued_with();
         let r = &mut self.report;
         r.archive_size = r.archive.len();
         if let Some(best) = r.archive.iter().min_by_key(|a| a.cost) {
             r.plan = Some(best.plan.clone());
             r.cost = Some(best.cost);
-            r.source = Some(best.source.clone());
+            let no_cheaper = r.probe_cost.is_some_and(|probe| best.cost >= probe);
+            r.source = Some(match best.source {
+                PlanSource::Population { .. } if no_cheaper => PlanSource::Probe,
+                ref found => found.clone(),
+            });
         }
         r.migrations = self.router.into_log();
         r.cpu_seconds = process_cpu_seconds() - self.cpu_started;
         r.seconds = self.started.elapsed().as_secs_f64();
         self.report
+    }
+
+    /// The cost of the probe plan the islands were rescued with (`rescue.rs`), if they were:
+    /// the run went past generation `rescue_after` without a plan from it or before it. The
+    /// islands computed the probe themselves (in workers, perhaps); it is the same here.
+    fn rescued_with(&self) -> Option<u32> {
+        let after = self.config.rescue_after;
+        let planless = |g: u32| self.report.f_global.iter().all(|p| p.generation > g);
+        if after == 0 || self.report.generations as u32 <= after || !planless(after) {
+            return None;
+        }
+        let plan = greedy_probe(&self.view, self.budgets.local, None)?;
+        Some(plan.iter().map(|&a| self.view.cost(a as usize)).sum())
     }
 }

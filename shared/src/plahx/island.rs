@@ -35,6 +35,7 @@ use super::guidance::Guidance;
 use super::local::{Fitness, LocalResult};
 use super::memo::{subspace_key, Memo, MemoEntry};
 use super::migration::{fair_replace, select_best};
+use super::rescue::{greedy_probe, rescues};
 use super::seeding::{initial_genome, seed_kind};
 use super::signal::{
     GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, OutputSignal,
@@ -48,7 +49,7 @@ use rand_chacha::ChaCha8Rng;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// An individual x^(i) and the fitness of its last evaluation (offspring inherit their first
 /// parent's until they are searched).
@@ -83,6 +84,8 @@ pub struct IslandContext<'t> {
     pub budgets: Budgets,
     /// The memory of finished local searches, which the next generation's threads reuse.
     pub workspaces: WorkspacePool,
+    /// The greedy probe's plan (`rescue.rs`), computed when an island first asks for it.
+    probe: OnceLock<Option<Vec<u32>>>,
 }
 
 impl<'t> IslandContext<'t> {
@@ -114,7 +117,22 @@ impl<'t> IslandContext<'t> {
             budgets: Budgets::new(config, &guidance, task.actions.len()),
             guidance,
             workspaces: WorkspacePool::default(),
+            probe: OnceLock::new(),
         }
+    }
+
+    /// The plan of the greedy probe over all actions with one local budget (`rescue.rs`),
+    /// the same in every process; `None` when the probe found none.
+    pub fn probe_plan(&self) -> Option<&[u32]> {
+        self.probe
+            .get_or_init(|| {
+                greedy_probe(
+                    &self.full_view,
+                    self.budgets.local,
+                    Some(self.cancel.clone()),
+                )
+            })
+            .as_deref()
     }
 
     /// A workspace for this thread's local searches, in the memory an earlier one left in
@@ -407,6 +425,15 @@ impl Island {
                     member.genome = space.padded(&member.genome, &mut self.rng);
                 }
             }
+            let found_none = searches.iter().all(|r| r.plan.is_none());
+            if rescues(
+                ctx.config.rescue_after,
+                step.generation,
+                step.bound,
+                found_none,
+            ) {
+                self.rescue(ctx, &space);
+            }
         }
         stats.conflicted_pairs = self.recorder.conflicted_pairs() as u32;
         stats.widening = self.widening.steps;
@@ -487,6 +514,14 @@ impl Island {
             }
         }
         (verdicts, searches)
+    }
+
+    /// Gives the last member the greedy probe's plan as its genome (`rescue.rs`).
+    fn rescue(&mut self, ctx: &IslandContext, space: &ActionSpace) {
+        if let (Some(plan), Some(last)) = (ctx.probe_plan(), self.members.last_mut()) {
+            last.genome = plan_genome(space, plan, &last.genome);
+            last.wanted.clear();
+        }
     }
 
     /// Widens the island one step (`widening.rs`) after a generation without any plan, under

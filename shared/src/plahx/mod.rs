@@ -9,6 +9,7 @@
 //! - [`genome`]: the encoding x^(i), critical actions, and the global-search operators;
 //! - [`seeding`]: the initial genomes, random or guided;
 //! - [`growth`]: directed variation (subspaces grown on demand, plan recombination);
+//! - [`widening`], [`rescue`]: what an island does when its subspaces hold no plan;
 //! - [`conflicts`]: the conflict recorder w(a, a') and its penalty;
 //! - [`local`]: the local A* in a subspace and the conflict observation;
 //! - [`memo`]: subspaces already searched;
@@ -38,6 +39,7 @@ pub mod local;
 pub mod memo;
 pub mod migration;
 pub mod report;
+pub mod rescue;
 pub mod seeding;
 pub mod signal;
 pub mod topology;
@@ -66,6 +68,7 @@ pub use migration::{
 pub use report::{
     process_cpu_seconds, ArchivedPlan, BoundPoint, PlahxReport, PlanSource, RunLimits, StopReason,
 };
+pub use rescue::{greedy_probe, rescues};
 pub use seeding::{initial_genome, seed_kind, SeedKind};
 pub use signal::{
     GenerationStats, GenerationStep, InputSignal, IslandId, IslandReport, Mailbox, Migrant,

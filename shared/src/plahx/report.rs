@@ -29,6 +29,10 @@ pub enum PlanSource {
     /// The full-action-space A* bounded by the archive's best cost, run when the population
     /// phase ends with a plan not proven optimal.
     Polish,
+    /// The islands were rescued with the greedy probe's plan (`rescue.rs`) and the population
+    /// found nothing cheaper: the returned plan costs what the probe's did. Only the run's
+    /// returned source says this; the archive keeps the search that found each plan.
+    Probe,
 }
 
 /// A plan of the archive Π*.
@@ -125,6 +129,10 @@ pub struct PlahxReport {
     /// budget as configured).
     #[serde(default)]
     pub widening: u32,
+    /// The cost of the greedy probe's plan when islands were rescued (`rescue.rs`): the
+    /// population's plan is cheaper by what it improved.
+    #[serde(default)]
+    pub probe_cost: Option<u32>,
     /// The admissible lower bound used by `stop_at_optimum` (LM-cut of s_I).
     pub lower_bound: Option<u32>,
     pub cpu_seconds: f64,
@@ -187,6 +195,7 @@ impl PlahxReport {
             eliminated_steps: 0,
             conflicted_pairs: 0,
             widening: 0,
+            probe_cost: None,
             lower_bound,
             cpu_seconds: 0.0,
             seconds: 0.0,

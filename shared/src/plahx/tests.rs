@@ -886,3 +886,64 @@ fn archived_plans_lose_their_redundant_steps() {
     assert_eq!(raw.eliminated_steps, 0);
     assert!(r.cost <= raw.cost, "{:?} > {:?}", r.cost, raw.cost);
 }
+
+#[test]
+fn a_population_without_a_plan_is_rescued_by_the_greedy_probe() {
+    // Reversing a tower of 9: random half-size subspaces without growth lack some of the
+    // put-downs and pick-ups every plan needs, so the control run finds nothing in three
+    // generations; rescued after the first, the last member searches the probe plan's
+    // subspace and the run has a plan no costlier than the probe's.
+    let (lifted, g) = task(BLOCKS, &blocks_problem(9));
+    let base = PlahxConfig {
+        seed: 3,
+        seeding: Seeding::Random,
+        variation: Variation::Paper,
+        generations: 3,
+        stall_generations: 0,
+        fallback: false,
+        polish_expansions: 0,
+        ..PlahxConfig::default()
+    };
+    let control = run(
+        &g,
+        &PlahxConfig {
+            rescue_after: 0,
+            ..base.clone()
+        },
+        &RunLimits::default(),
+    )
+    .unwrap();
+    assert!(control.plan.is_none(), "{:?}", control.cost);
+    assert_eq!(control.probe_cost, None);
+    let rescued = run(
+        &g,
+        &PlahxConfig {
+            rescue_after: 1,
+            ..base
+        },
+        &RunLimits::default(),
+    )
+    .unwrap();
+    let probe = rescued.probe_cost.expect("the probe solves a tower of 9");
+    let cost = rescued
+        .cost
+        .expect("the rescued member's subspace holds the probe's plan");
+    assert!(cost <= probe, "{cost} > probe {probe}");
+    assert!(
+        rescued.f_global.iter().all(|p| p.generation >= 2),
+        "{:?}",
+        rescued.f_global
+    );
+    let expected_source = |s: &PlanSource| match s {
+        PlanSource::Probe => cost == probe,
+        PlanSource::Population { .. } => cost < probe,
+        _ => false,
+    };
+    assert!(
+        rescued.source.as_ref().is_some_and(expected_source),
+        "{:?}",
+        rescued.source
+    );
+    let v = validate_names(&lifted, &names(&g, rescued.plan.as_ref().unwrap())).unwrap();
+    assert!(v.is_valid(), "{v}");
+}
