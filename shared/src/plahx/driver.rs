@@ -464,21 +464,45 @@ impl<'t> Driver<'t> {
 
     fn finish(mut self) -> PlahxReport {
         self.report.probe_cost = self.rescued_with();
-        let r = &mut self.report;
-        r.archive_size = r.archive.len();
-        if let Some(best) = r.archive.iter().min_by_key(|a| a.cost) {
-            r.plan = Some(best.plan.clone());
+        let best = self.report.archive.iter().min_by_key(|a| a.cost).cloned();
+        if let Some(best) = best {
+            let replayed = self.replays_probe(&best.source, best.cost);
+            let r = &mut self.report;
+            r.plan = Some(best.plan);
             r.cost = Some(best.cost);
-            let no_cheaper = r.probe_cost.is_some_and(|probe| best.cost >= probe);
-            r.source = Some(match best.source {
-                PlanSource::Population { .. } if no_cheaper => PlanSource::Probe,
-                ref found => found.clone(),
+            r.source = Some(if replayed {
+                PlanSource::Probe
+            } else {
+                best.source
             });
         }
+        let r = &mut self.report;
+        r.archive_size = r.archive.len();
         r.migrations = self.router.into_log();
         r.cpu_seconds = process_cpu_seconds() - self.cpu_started;
         r.seconds = self.started.elapsed().as_secs_f64();
         self.report
+    }
+
+    /// Whether a plan of `cost` from `source` is the probe's plan found again: it came from a
+    /// rescued member (the last of its island) in the generation after the rescue, and costs
+    /// no less than the probe's. A member the rescue did not touch that found a plan as cheap
+    /// found it on its own; so did any later generation.
+    fn replays_probe(&self, source: &PlanSource, cost: u32) -> bool {
+        let PlanSource::Population {
+            island,
+            individual,
+            generation,
+        } = *source
+        else {
+            return false;
+        };
+        let sizes = super::archipelago::island_sizes(self.config.population, self.config.islands);
+        let last = sizes
+            .get(island as usize)
+            .is_some_and(|&n| individual as usize + 1 == n);
+        last && generation == self.config.rescue_after + 1
+            && self.report.probe_cost.is_some_and(|probe| cost >= probe)
     }
 
     /// The cost of the probe plan the islands were rescued with (`rescue.rs`), if they were:
