@@ -136,12 +136,8 @@ pub struct ViewParts {
 /// A ground task prepared for search.
 pub struct SearchTask<'g> {
     ground: &'g GroundTask,
-    actions: Vec<u32>,
-    pre: Rows,
-    pre_neg: Rows,
-    add: Rows,
-    del: Rows,
-    cost: Vec<u32>,
+    /// The view's actions (local → global) and their rows, in local indices.
+    parts: ViewParts,
     words: usize,
     has_negative_preconditions: bool,
 }
@@ -174,16 +170,16 @@ impl<'g> SearchTask<'g> {
     pub fn restricted_in(
         ground: &'g GroundTask,
         subset: &[u32],
-        parts: ViewParts,
+        mut parts: ViewParts,
     ) -> SearchTask<'g> {
         let ViewParts {
-            mut actions,
-            mut pre,
-            mut pre_neg,
-            mut add,
-            mut del,
-            mut cost,
-        } = parts;
+            actions,
+            pre,
+            pre_neg,
+            add,
+            del,
+            cost,
+        } = &mut parts;
         actions.clear();
         actions.extend_from_slice(subset);
         actions.sort_unstable();
@@ -196,29 +192,18 @@ impl<'g> SearchTask<'g> {
         del.refill(n, |k| &at(k).del);
         cost.clear();
         cost.extend((0..n).map(|k| at(k).cost));
+        let has_negative_preconditions = (0..n).any(|k| !at(k).pre_neg.is_empty());
         SearchTask {
             ground,
-            pre,
-            pre_neg,
-            add,
-            del,
-            cost,
-            has_negative_preconditions: (0..n).any(|k| !at(k).pre_neg.is_empty()),
+            parts,
+            has_negative_preconditions,
             words: words_for(ground.facts.len()),
-            actions,
         }
     }
 
     /// The view's memory, for [`restricted_in`](Self::restricted_in).
     pub fn into_parts(self) -> ViewParts {
-        ViewParts {
-            actions: self.actions,
-            pre: self.pre,
-            pre_neg: self.pre_neg,
-            add: self.add,
-            del: self.del,
-            cost: self.cost,
-        }
+        self.parts
     }
 
     pub fn ground(&self) -> &'g GroundTask {
@@ -226,7 +211,7 @@ impl<'g> SearchTask<'g> {
     }
 
     pub fn num_actions(&self) -> usize {
-        self.actions.len()
+        self.parts.actions.len()
     }
 
     pub fn num_facts(&self) -> usize {
@@ -235,7 +220,7 @@ impl<'g> SearchTask<'g> {
 
     /// Whether this view holds every action of the ground task.
     pub fn is_complete(&self) -> bool {
-        self.actions.len() == self.ground.actions.len()
+        self.parts.actions.len() == self.ground.actions.len()
     }
 
     /// Words per packed state.
@@ -245,38 +230,38 @@ impl<'g> SearchTask<'g> {
 
     #[inline(always)]
     pub fn pre(&self, a: usize) -> &[u32] {
-        self.pre.row(a)
+        self.parts.pre.row(a)
     }
 
     #[inline(always)]
     pub fn add(&self, a: usize) -> &[u32] {
-        self.add.row(a)
+        self.parts.add.row(a)
     }
 
     #[inline(always)]
     pub fn del(&self, a: usize) -> &[u32] {
-        self.del.row(a)
+        self.parts.del.row(a)
     }
 
     #[inline(always)]
     pub fn pre_neg(&self, a: usize) -> &[u32] {
-        self.pre_neg.row(a)
+        self.parts.pre_neg.row(a)
     }
 
     #[inline(always)]
     pub fn cost(&self, a: usize) -> u32 {
-        self.cost[a]
+        self.parts.cost[a]
     }
 
     /// The ground-task index of local action `a`.
     #[inline]
     pub fn global_action(&self, a: usize) -> u32 {
-        self.actions[a]
+        self.parts.actions[a]
     }
 
     /// Local indices → global indices.
     pub fn global_actions(&self) -> &[u32] {
-        &self.actions
+        &self.parts.actions
     }
 
     pub fn initial_state(&self) -> Vec<u64> {
