@@ -127,6 +127,11 @@ pub(crate) struct PlahxFlags {
     /// Keep redundant plan steps (no greedy action elimination before archiving).
     #[arg(long)]
     no_elimination: bool,
+    /// Once a plan exists, every member searches under f_global to improve it, including
+    /// those that have not found a plan yet (by default these keep looking for a first one
+    /// with GBFS and the full local budget) [paper: on].
+    #[arg(long)]
+    no_seeking: bool,
     /// TOML file with any of the keys below (snake_case), e.g. `population = 6`.
     #[arg(long, value_name = "FILE")]
     pub(crate) config: Option<PathBuf>,
@@ -249,6 +254,9 @@ impl PlahxFlags {
         }
         if self.no_elimination {
             c.eliminate_redundant = false;
+        }
+        if self.no_seeking {
+            c.keep_seeking = false;
         }
         if self.no_fallback {
             c.fallback = false;

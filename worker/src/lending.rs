@@ -179,6 +179,7 @@ mod tests {
             subspace: vec![index],
             bound: u32::MAX,
             widening: Default::default(),
+            seeking: false,
         };
         ((0, index as usize), search)
     }

@@ -38,6 +38,7 @@
 //! effort = "scaled"        # or "fixed": budgets follow |A| and hFF(s_I)
 //! stall_generations = 1    # stop after this many generations without a cheaper plan, 0 = off
 //! rescue_after = 4         # no plan after this many generations: one genome from a greedy probe, 0 = off
+//! keep_seeking = true      # members without a plan keep looking for a first one once another has one
 //! fallback_search = "gbfs" # or "astar"
 //! eliminate_redundant = true # drop redundant plan steps before archiving
 //! paper = false            # true: start from the paper's configuration (see above)
@@ -299,6 +300,11 @@ pub struct PlahxConfig {
     /// After this many generations in which no island found a plan, every island's last
     /// member takes the genome of a greedy probe's plan (`rescue.rs`); 0 = never.
     pub rescue_after: u32,
+    /// Once a plan exists, members that have not found one yet keep searching as before it
+    /// (lazy GBFS with preferred operators and the full local budget, without f_global)
+    /// instead of switching to the improving searches; the members holding plans improve
+    /// them.
+    pub keep_seeking: bool,
     /// The search the fallback runs.
     pub fallback_search: FallbackSearch,
     /// Remove redundant steps from every plan before it enters the archive (greedy action
@@ -346,6 +352,7 @@ impl Default for PlahxConfig {
             effort: Effort::Scaled,
             stall_generations: 1,
             rescue_after: 4,
+            keep_seeking: true,
             fallback_search: FallbackSearch::Gbfs,
             eliminate_redundant: true,
             paper: false,
@@ -376,6 +383,7 @@ impl PlahxConfig {
             effort: Effort::Fixed,
             stall_generations: 0,
             rescue_after: 0,
+            keep_seeking: false,
             stop_after: 2,
             fallback_search: FallbackSearch::Astar,
             eliminate_redundant: false,

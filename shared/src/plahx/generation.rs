@@ -34,6 +34,9 @@ pub struct SearchJob {
     pub bound: u32,
     /// The island's width (`widening.rs`), which scales the expansion budget.
     pub widening: Widening,
+    /// The member has no plan yet and looks for a first one under the bound
+    /// ([`PlahxConfig::keep_seeking`](super::PlahxConfig::keep_seeking)).
+    pub seeking: bool,
 }
 
 impl SearchJob {
@@ -46,6 +49,12 @@ impl SearchJob {
     ) -> LocalResult {
         let own;
         let bound = match ctx.config.bound_sharing {
+            // Unbounded: hFF overestimates, and g + h ≥ f_global prunes the paths to the
+            // cheaper plans a first search would find in a small subspace.
+            _ if self.seeking => {
+                own = SharedBound::unbounded();
+                &own
+            }
             BoundSharing::Generation => {
                 own = SharedBound::new(self.bound);
                 &own
@@ -55,12 +64,14 @@ impl SearchJob {
                 &ctx.live_bound
             }
         };
+        // A seeking member searches as every member does before the first plan.
+        let mode = if self.seeking { u32::MAX } else { self.bound };
         let limits = LocalLimits {
-            expansions: self.widening.budget(&ctx.budgets, self.bound),
+            expansions: self.widening.budget(&ctx.budgets, mode),
             time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
             cancel: ctx.cancel.clone(),
             observe_conflicts: ctx.config.conflicts == ConflictMode::Search,
-            algorithm: ctx.config.local_search.algorithm(self.bound, self.index),
+            algorithm: ctx.config.local_search.algorithm(mode, self.index),
             grow: ctx.config.variation == Variation::Directed,
         };
         local_search(ctx.task, &self.subspace, bound, &limits, growth)

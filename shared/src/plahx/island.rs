@@ -180,6 +180,20 @@ pub struct Island {
     scratch: Scratch,
 }
 
+/// Mixed into the memo key of a seeking search.
+const SEEKING_KEY: u64 = 0x5EE4_1A57_0000_0001;
+
+/// Whether `member` searches for a first plan under `bound` ([`PlahxConfig::keep_seeking`]).
+fn seeks(ctx: &IslandContext, bound: u32, member: &Member) -> bool {
+    ctx.config.keep_seeking && bound != u32::MAX && member.fitness.unsolved
+}
+
+/// The memo key of a search of `subspace`: a seeking search is another search than an
+/// improving one of the same subspace.
+fn search_key(subspace: &[u32], seeking: bool) -> u64 {
+    subspace_key(subspace) ^ if seeking { SEEKING_KEY } else { 0 }
+}
+
 /// Reusable working memory of the variation step; not part of the island's state.
 #[derive(Clone, Debug, Default)]
 struct Scratch(Vec<bool>);
@@ -293,7 +307,8 @@ impl Island {
         let mut first: FxHashMap<u64, usize> = FxHashMap::default();
         for member in &self.members {
             let subspace = ctx.space.subspace(&member.genome);
-            let key = subspace_key(&subspace);
+            let seeking = seeks(ctx, step.bound, member);
+            let key = search_key(&subspace, seeking);
             let verdict = if self.stopped {
                 Verdict::Skipped
             } else if let Some(f) = self.memo.answer(key, step.bound) {
@@ -310,6 +325,7 @@ impl Island {
                     subspace,
                     bound: step.bound,
                     widening: self.widening,
+                    seeking,
                 });
                 Verdict::Searched(jobs.len() - 1)
             };
@@ -348,7 +364,7 @@ impl Island {
                 Verdict::Searched(j) | Verdict::Duplicate(j) => {
                     (searches[j].wanted.clone(), searches[j].plan.as_ref())
                 }
-                Verdict::Memo(_) if directed => (self.memo_wanted(&ctx.space, i), None),
+                Verdict::Memo(_) if directed => (self.memo_wanted(ctx, step.bound, i), None),
                 Verdict::Memo(_) => (Vec::new(), None),
                 Verdict::Skipped => (Vec::new(), None),
             };
@@ -548,8 +564,12 @@ impl Island {
     }
 
     /// The wanted actions the memo remembers for member `i`'s subspace.
-    fn memo_wanted(&self, space: &ActionSpace, i: usize) -> Vec<u32> {
-        let key = subspace_key(&space.subspace(&self.members[i].genome));
+    fn memo_wanted(&self, ctx: &IslandContext, bound: u32, i: usize) -> Vec<u32> {
+        let member = &self.members[i];
+        let key = search_key(
+            &ctx.space.subspace(&member.genome),
+            seeks(ctx, bound, member),
+        );
         self.memo.wanted(key).to_vec()
     }
 

@@ -949,3 +949,36 @@ fn a_population_without_a_plan_is_rescued_by_the_greedy_probe() {
     let v = validate_names(&lifted, &names(&g, rescued.plan.as_ref().unwrap())).unwrap();
     assert!(v.is_valid(), "{v}");
 }
+
+#[test]
+fn a_seeking_member_finds_a_first_plan_the_bound_would_prune() {
+    // f_global = 5 lies below the corridor's only plan (13 steps): an improving search of
+    // the whole corridor can return nothing, a seeking one returns that plan. Its cost is
+    // then no new f_global, but the member holds a plan to recombine.
+    let g = corridor();
+    let ctx = IslandContext::new(&g, &PlahxConfig::default());
+    let job = |seeking| SearchJob {
+        island: 0,
+        generation: 2,
+        index: 0,
+        subspace: (0..g.actions.len() as u32).collect(),
+        bound: 5,
+        widening: Widening::default(),
+        seeking,
+    };
+    let mut workspace = ctx.workspace();
+    let improving = job(false).run(&ctx, None, &mut workspace);
+    assert!(improving.plan.is_none() && improving.fitness.unsolved);
+    let seeking = job(true).run(&ctx, None, &mut workspace);
+    let (plan, cost) = seeking.plan.expect("GBFS walks the corridor");
+    assert_eq!((plan.len(), cost), (13, 13));
+    assert!(!seeking.fitness.unsolved);
+}
+
+#[test]
+fn members_keep_seeking_only_by_default() {
+    assert!(PlahxConfig::default().keep_seeking);
+    assert!(!PlahxConfig::paper().keep_seeking);
+    let off: PlahxConfig = PlahxConfig::from_toml_over("keep_seeking = false", None).unwrap();
+    assert!(!off.keep_seeking);
+}

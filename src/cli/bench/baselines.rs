@@ -184,6 +184,9 @@ pub struct Run {
     /// PLAHX only: LM-cut(s_I), a lower bound on every plan's cost.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lower_bound: Option<u64>,
+    /// `bench scale --repeat`: the CPU seconds of every pass (`cpu_s` is their median).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cpu_s_passes: Vec<f64>,
 }
 
 impl Run {
@@ -219,6 +222,7 @@ impl Run {
             source: l.source.clone(),
             first_plan_s: l.first_plan_seconds,
             lower_bound: l.lower_bound,
+            cpu_s_passes: Vec::new(),
         }
     }
 }

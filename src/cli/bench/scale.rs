@@ -5,7 +5,9 @@
 //! rather than the fallback or the polishing search), the summed plan lengths against
 //! lama-first's over the instances both solved (and how many plans are no longer than
 //! lama-first's), the gap to LM-cut's bound, and the median per-instance CPU-time ratio
-//! plahx / lama-first.
+//! plahx / lama-first. With `--repeat N` the whole comparison runs N times, one pass after
+//! another so that every planner sees the same machine, and each CPU time is the median of
+//! its passes: one instance's ratio near 1 is otherwise within the noise of a single run.
 //!
 //! It is a spec run by the sweep engine, as `bench planners` is: every planner is a job on the
 //! one worker of a single-machine cluster, so jobs never compete for the cores; "cpu" is the
@@ -72,6 +74,10 @@ pub struct ScaleArgs {
     /// One JSON object per instance, then one per domain summary.
     #[arg(long)]
     json: bool,
+    /// Run the whole comparison this many times, one pass after another, and take each
+    /// planner's median CPU seconds per instance (plans must not differ between passes).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
 }
 
 #[derive(Serialize, Debug)]
@@ -169,13 +175,31 @@ fn spec(
 
 fn compare(a: &ScaleArgs, sets: Vec<ProblemSet>, config: &PlahxConfig) -> Exit {
     let keys = instance_keys(&sets);
-    let lines = match spec(a, sets, &PLANNERS, config)
-        .and_then(|s| run_bench_spec(&s, a.work_dir.as_deref(), 1, a.fast_downward.clone()))
-    {
-        Ok(l) => l,
+    let spec = match spec(a, sets, &PLANNERS, config) {
+        Ok(s) => s,
         Err(exit) => return exit,
     };
-    let rows = rows(keys, &PLANNERS, &lines, a.json);
+    let mut passes = Vec::new();
+    for pass in 1..=a.repeat {
+        // Each pass keeps its own results, so that a rerun resumes every pass.
+        let keep = a.work_dir.as_ref().map(|d| match a.repeat {
+            1 => d.clone(),
+            _ => d.join(format!("pass-{pass}")),
+        });
+        if a.repeat > 1 {
+            eprintln!("bench scale: pass {pass} of {}", a.repeat);
+        }
+        match run_bench_spec(&spec, keep.as_deref(), 1, a.fast_downward.clone()) {
+            Ok(lines) => passes.push(rows(keys.clone(), &PLANNERS, &lines, false)),
+            Err(exit) => return exit,
+        }
+    }
+    let rows = median_of_passes(passes);
+    if a.json {
+        for row in &rows {
+            println!("{}", serde_json::to_string(row).expect("rows serialise"));
+        }
+    }
     let groups = super::groups_in_order(rows.iter().map(|r| r.group.as_str()));
     let mut summaries: Vec<Summary> = groups
         .iter()
@@ -192,9 +216,36 @@ fn compare(a: &ScaleArgs, sets: Vec<ProblemSet>, config: &PlahxConfig) -> Exit {
             println!("{}", serde_json::to_string(s).expect("summaries serialise"));
         }
     } else {
-        print_compare(&rows, &summaries);
+        print_compare(&rows, &summaries, a.repeat);
     }
     Exit::Success
+}
+
+/// The first pass's rows with each run's CPU seconds replaced by their median over the
+/// passes (`cpu_s_passes` keeps them all). A run whose plan length changed between passes
+/// is reported on stderr: budgets, not the clock, end our runs, so it means a time limit.
+fn median_of_passes(mut passes: Vec<Vec<Row>>) -> Vec<Row> {
+    let mut merged = passes.remove(0);
+    if passes.is_empty() {
+        return merged;
+    }
+    for (i, row) in merged.iter_mut().enumerate() {
+        for (j, run) in row.runs.iter_mut().enumerate() {
+            let others: Vec<&Run> = passes.iter().map(|p| &p[i].runs[j]).collect();
+            if others.iter().any(|o| o.length != run.length) {
+                eprintln!(
+                    "warning: {} {} {}: the plan length differs between passes",
+                    row.group, row.instance, run.planner
+                );
+            }
+            let cpu: Option<Vec<f64>> = std::iter::once(run.cpu_s)
+                .chain(others.iter().map(|o| o.cpu_s))
+                .collect();
+            run.cpu_s = cpu.as_deref().and_then(median);
+            run.cpu_s_passes = cpu.unwrap_or_default();
+        }
+    }
+    merged
 }
 
 /// PLAHX's run of a row.
@@ -239,7 +290,7 @@ fn summarise(group: &str, rows: &[&Row]) -> Summary {
     }
 }
 
-fn print_compare(rows: &[Row], summaries: &[Summary]) {
+fn print_compare(rows: &[Row], summaries: &[Summary], repeat: u32) {
     let cell = |r: &Run| match (r.length, r.cpu_s) {
         (Some(l), Some(c)) => format!("{l} {c:.2}s"),
         _ => r.status.chars().take(12).collect(),
@@ -258,7 +309,11 @@ fn print_compare(rows: &[Row], summaries: &[Summary]) {
         }
         println!();
     }
-    println!("\n(cells: plan length and CPU seconds; ours from parsing to validated plan, FD its process tree)\n");
+    let of_passes = match repeat {
+        1 => String::new(),
+        n => format!(", the median of {n} passes"),
+    };
+    println!("\n(cells: plan length and CPU seconds{of_passes}; ours from parsing to validated plan, FD its process tree)\n");
     println!(
         "{:<12} {:>9} {:>9} {:>9} {:>9} {:>11} {:>9} {:>17} {:>10} {:>11}",
         "domain",
@@ -380,4 +435,46 @@ fn pop_scaling(a: &ScaleArgs, sets: Vec<ProblemSet>, base: &PlahxConfig) -> Exit
         println!("\n(first plan: wall seconds from the run's start to its first archived plan; cost: the returned plan's length)");
     }
     Exit::Success
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(cpu: [Option<f64>; 2]) -> Row {
+        Row {
+            group: "g".into(),
+            instance: "i".into(),
+            runs: cpu
+                .iter()
+                .map(|&c| Run {
+                    planner: "p".into(),
+                    length: Some(3),
+                    cpu_s: c,
+                    ..Run::default()
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn each_cpu_time_is_the_median_of_its_passes() {
+        let passes = vec![
+            vec![row([Some(0.9), Some(0.2)])],
+            vec![row([Some(0.1), None])],
+            vec![row([Some(0.3), Some(0.4)])],
+        ];
+        let merged = median_of_passes(passes);
+        assert_eq!(merged[0].runs[0].cpu_s, Some(0.3));
+        assert_eq!(merged[0].runs[0].cpu_s_passes, vec![0.9, 0.1, 0.3]);
+        // A pass without a time (unsolved there) leaves no median to report.
+        assert_eq!(merged[0].runs[1].cpu_s, None);
+    }
+
+    #[test]
+    fn one_pass_is_returned_as_it_is() {
+        let merged = median_of_passes(vec![vec![row([Some(0.9), None])]]);
+        assert_eq!(merged[0].runs[0].cpu_s, Some(0.9));
+        assert!(merged[0].runs[0].cpu_s_passes.is_empty());
+    }
 }
