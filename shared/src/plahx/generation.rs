@@ -34,8 +34,8 @@ pub struct SearchJob {
     pub bound: u32,
     /// The island's width (`widening.rs`), which scales the expansion budget.
     pub widening: Widening,
-    /// The member has no plan yet and looks for a first one under the bound
-    /// ([`PlahxConfig::keep_seeking`](super::PlahxConfig::keep_seeking)).
+    /// The member has no plan yet and looks for a first one as before f_global existed,
+    /// without the bound ([`PlahxConfig::keep_seeking`](super::PlahxConfig::keep_seeking)).
     pub seeking: bool,
 }
 

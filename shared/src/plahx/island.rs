@@ -183,7 +183,8 @@ pub struct Island {
 /// Mixed into the memo key of a seeking search.
 const SEEKING_KEY: u64 = 0x5EE4_1A57_0000_0001;
 
-/// Whether `member` searches for a first plan under `bound` ([`PlahxConfig::keep_seeking`]).
+/// Whether `member` still searches for a first plan in a generation that starts at f_global
+/// = `bound` ([`PlahxConfig::keep_seeking`]).
 fn seeks(ctx: &IslandContext, bound: u32, member: &Member) -> bool {
     ctx.config.keep_seeking && bound != u32::MAX && member.fitness.unsolved
 }
