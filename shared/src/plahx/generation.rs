@@ -47,31 +47,27 @@ impl SearchJob {
         deadline: Option<Instant>,
         growth: &mut LocalWorkspace,
     ) -> LocalResult {
+        // A seeking member searches as every member does before the first plan, at ∞: hFF
+        // overestimates, and g + h ≥ f_global would prune the paths to the cheaper plans a
+        // first search finds in a small subspace.
+        let at = if self.seeking { u32::MAX } else { self.bound };
         let own;
         let bound = match ctx.config.bound_sharing {
-            // Unbounded: hFF overestimates, and g + h ≥ f_global prunes the paths to the
-            // cheaper plans a first search would find in a small subspace.
-            _ if self.seeking => {
-                own = SharedBound::unbounded();
-                &own
-            }
-            BoundSharing::Generation => {
-                own = SharedBound::new(self.bound);
-                &own
-            }
-            BoundSharing::Immediate => {
+            BoundSharing::Immediate if !self.seeking => {
                 ctx.live_bound.offer(self.bound);
                 &ctx.live_bound
             }
+            _ => {
+                own = SharedBound::new(at);
+                &own
+            }
         };
-        // A seeking member searches as every member does before the first plan.
-        let mode = if self.seeking { u32::MAX } else { self.bound };
         let limits = LocalLimits {
-            expansions: self.widening.budget(&ctx.budgets, mode),
+            expansions: self.widening.budget(&ctx.budgets, at),
             time: deadline.map(|d| d.saturating_duration_since(Instant::now())),
             cancel: ctx.cancel.clone(),
             observe_conflicts: ctx.config.conflicts == ConflictMode::Search,
-            algorithm: ctx.config.local_search.algorithm(mode, self.index),
+            algorithm: ctx.config.local_search.algorithm(at, self.index),
             grow: ctx.config.variation == Variation::Directed,
         };
         local_search(ctx.task, &self.subspace, bound, &limits, growth)
@@ -95,7 +91,8 @@ pub(super) enum Verdict {
     Searched(usize),
     /// A subspace searched for an earlier member of this generation.
     Duplicate(usize),
-    Memo(Fitness),
+    /// Answered by the memo entry under this key.
+    Memo(Fitness, u64),
     Skipped,
 }
 

@@ -313,7 +313,7 @@ impl Island {
             let verdict = if self.stopped {
                 Verdict::Skipped
             } else if let Some(f) = self.memo.answer(key, step.bound) {
-                Verdict::Memo(f)
+                Verdict::Memo(f, key)
             } else if let Some(&j) = first.get(&key) {
                 Verdict::Duplicate(j)
             } else {
@@ -365,8 +365,8 @@ impl Island {
                 Verdict::Searched(j) | Verdict::Duplicate(j) => {
                     (searches[j].wanted.clone(), searches[j].plan.as_ref())
                 }
-                Verdict::Memo(_) if directed => (self.memo_wanted(ctx, step.bound, i), None),
-                Verdict::Memo(_) => (Vec::new(), None),
+                Verdict::Memo(_, key) if directed => (self.memo.wanted(key).to_vec(), None),
+                Verdict::Memo(..) => (Vec::new(), None),
                 Verdict::Skipped => (Vec::new(), None),
             };
             self.members[i].wanted = wanted;
@@ -399,7 +399,7 @@ impl Island {
                     stats.memoised += 1;
                     searches[j].fitness
                 }
-                Verdict::Memo(f) => {
+                Verdict::Memo(f, _) => {
                     stats.memoised += 1;
                     f
                 }
@@ -562,16 +562,6 @@ impl Island {
             .collect();
         let budget = self.widening.budget(&ctx.budgets, bound);
         self.widening = self.widening.after(&ran, budget);
-    }
-
-    /// The wanted actions the memo remembers for member `i`'s subspace.
-    fn memo_wanted(&self, ctx: &IslandContext, bound: u32, i: usize) -> Vec<u32> {
-        let member = &self.members[i];
-        let key = search_key(
-            &ctx.space.subspace(&member.genome),
-            seeks(ctx, bound, member),
-        );
-        self.memo.wanted(key).to_vec()
     }
 
     /// The global search: each member is replaced by its offspring with a random partner
