@@ -450,3 +450,67 @@ fn an_interrupted_bench_translate_keeps_the_finished_tasks() {
         "the table counts the finished tasks: {table}"
     );
 }
+
+/// `bench translate --resume` keeps the records of a stopped run as they are and runs only
+/// the missing tasks; a last line cut short by a kill is dropped, and a broken line before
+/// it is an error that names the file and line.
+#[test]
+fn bench_translate_resume_runs_only_the_missing_tasks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bench = generated_blocks(tmp.path(), 3);
+    let out = tmp.path().join("tr");
+    let sweep = |count: &str, resume: bool| {
+        let mut c = plahx_in(tmp.path());
+        c.args([
+            "bench",
+            "translate",
+            "--methods",
+            "plahx",
+            "--llm",
+            "oracle",
+        ])
+        .args(["--grammar", "on", "--no-cache", "--count", count])
+        .arg("--bench")
+        .arg(&bench)
+        .arg("--out")
+        .arg(&out);
+        if resume {
+            c.arg("--resume");
+        }
+        c.output().unwrap()
+    };
+    let journal = out.join("results.jsonl");
+    let o = sweep("2", false);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let before = std::fs::read_to_string(&journal).unwrap();
+    assert_eq!(before.lines().count(), 2, "{before}");
+
+    // A kill while the third record was being written.
+    std::fs::write(&journal, format!("{before}{{\"domain\":\"blo")).unwrap();
+    let o = sweep("3", true);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("dropping the unfinished last record"),
+        "{}",
+        stderr(&o)
+    );
+    let after = std::fs::read_to_string(&journal).unwrap();
+    // The finished records are kept byte for byte (their measured seconds included), so they
+    // were not run again.
+    assert!(after.starts_with(&before), "{after}");
+    let ids: std::collections::HashSet<String> = after
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].to_string())
+        .collect();
+    assert_eq!((after.lines().count(), ids.len()), (3, 3), "{after}");
+    let table = std::fs::read_to_string(out.join("table1_success.md")).unwrap();
+    assert!(
+        table.contains("| blocks | 3 |"),
+        "all three tasks are counted: {table}"
+    );
+
+    std::fs::write(&journal, format!("not json\n{after}")).unwrap();
+    let o = sweep("3", true);
+    assert_ne!(code(&o), 0);
+    assert!(stderr(&o).contains("results.jsonl:1:"), "{}", stderr(&o));
+}

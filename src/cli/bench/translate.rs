@@ -15,6 +15,7 @@
 //! Every plan is judged by our validator on the ground-truth problem. Output in `--out`:
 //! `results.jsonl`, `table1_success.md`, `table2_tokens.md`, `fig2_outcomes.{md,svg,png}`,
 //! `tokens_vs_k.{md,svg,png}`, `speed.md`, and `README.md` with the command line.
+//! `--resume` goes on from the `results.jsonl` of a stopped run (see [`Journal`]).
 
 use super::baselines::{fast_downward, FastDownward};
 use crate::cli::llm::LlmFlags;
@@ -35,7 +36,7 @@ use plahx_translate::{
     Attempt, BackendKind, Failure, OutcomeClass, TargetDomain, TranslateRequest, Translator,
 };
 use plahx_worker::fast_downward::{run as run_fast_downward, Ending};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
@@ -93,6 +94,12 @@ pub struct TranslateBenchArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Keep the finished tasks of an earlier run of the same command in `OUT/results.jsonl`
+    /// and run only the rest. Unlike the completion cache, this needs nothing but the output
+    /// directory, so a stopped sweep can go on elsewhere. The records are trusted to come
+    /// from the same settings: a changed flag is not noticed.
+    #[arg(long)]
+    resume: bool,
     #[command(flatten)]
     llm: LlmFlags,
 }
@@ -116,7 +123,7 @@ struct Bench {
 }
 
 /// One result line.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Record {
     domain: String,
     method: String,
@@ -147,6 +154,8 @@ struct Journal {
     file: std::fs::File,
     path: PathBuf,
     records: Vec<Record>,
+    /// (domain, method, instance id) of every record, to skip resumed tasks.
+    done: HashSet<(String, String, String)>,
     cancel: Arc<AtomicBool>,
 }
 
@@ -155,12 +164,27 @@ struct Journal {
 const INTERRUPTED: &str = "interrupted";
 
 impl Journal {
-    fn create(path: PathBuf, cancel: Arc<AtomicBool>) -> Result<Journal, String> {
-        let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    /// A new journal at `path`; with `resume`, it starts from the records already there.
+    fn open(path: PathBuf, resume: bool, cancel: Arc<AtomicBool>) -> Result<Journal, String> {
+        let kept = if resume && path.exists() {
+            read_records(&path)?
+        } else {
+            Vec::new()
+        };
+        // Rewritten rather than appended to: a line cut short by a kill is dropped, not
+        // continued.
+        let mut file =
+            std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        for r in &kept {
+            let line = serde_json::to_string(r).expect("records serialise");
+            writeln!(file, "{line}").map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+        let done = kept.iter().map(Record::key).collect();
         Ok(Journal {
             file,
             path,
-            records: Vec::new(),
+            records: kept,
+            done,
             cancel,
         })
     }
@@ -173,9 +197,53 @@ impl Journal {
         }
         let line = serde_json::to_string(&r).expect("records serialise");
         writeln!(self.file, "{line}").map_err(|e| format!("{}: {e}", self.path.display()))?;
+        self.done.insert(r.key());
         self.records.push(r);
         Ok(())
     }
+
+    /// Whether `method` has a record for `inst` of `domain` (from this run or a resumed one).
+    fn has(&self, domain: &TargetDomain, method: &str, inst: &Instance) -> bool {
+        self.done
+            .contains(&(domain.name.clone(), method.to_string(), inst.id.clone()))
+    }
+}
+
+impl Record {
+    fn key(&self) -> (String, String, String) {
+        (self.domain.clone(), self.method.clone(), self.id.clone())
+    }
+}
+
+/// The records of an earlier `results.jsonl`. Only its last line may be broken (a run killed
+/// while writing it), and that line is dropped with a warning; a broken line anywhere else
+/// means the file is not a journal of this command.
+fn read_records(path: &Path) -> Result<Vec<Record>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let lines: Vec<&str> = text.lines().collect();
+    let mut records = Vec::with_capacity(lines.len());
+    for (n, line) in lines.iter().enumerate() {
+        match serde_json::from_str::<Record>(line) {
+            Ok(r) => records.push(r),
+            Err(e) if n + 1 == lines.len() && !text.ends_with('\n') => {
+                eprintln!(
+                    "warning: {}:{}: dropping the unfinished last record ({e})",
+                    path.display(),
+                    n + 1
+                );
+            }
+            Err(e) => {
+                return Err(format!(
+                    "{}:{}:{}: not a bench translate record: {e}",
+                    path.display(),
+                    n + 1,
+                    e.column()
+                ))
+            }
+        }
+    }
+    Ok(records)
 }
 
 fn read_index(dir: &Path, count: usize) -> Result<Bench, String> {
@@ -331,6 +399,9 @@ fn run_plahx(
 ) -> Result<(), String> {
     let method = &plahx_method(grammar, fewer);
     for (done, inst) in (1..).zip(&bench.instances) {
+        if journal.has(&bench.domain, method, inst) {
+            continue;
+        }
         let started = Instant::now();
         let planner = judge.planner.clone();
         let mut verifier = |task: &LiftedTask| -> Result<(), String> {
@@ -438,6 +509,16 @@ fn run_llm_p(
     journal: &mut Journal,
 ) -> Result<(), String> {
     for (done, inst) in (1..).zip(&bench.instances) {
+        let todo: Vec<(&str, &str)> = [
+            ("llm-p-fd", "fd-lama-first"),
+            ("llm-p-ff", "fd-lazy-greedy-ff-pref"),
+        ]
+        .into_iter()
+        .filter(|(m, _)| methods.iter().any(|x| x == m) && !journal.has(&bench.domain, m, inst))
+        .collect();
+        if todo.is_empty() {
+            continue;
+        }
         let started = Instant::now();
         let tr = baselines::translate_llm_p(
             t,
@@ -449,13 +530,7 @@ fn run_llm_p(
         .map_err(|e| e.to_string())?;
         let secs = started.elapsed().as_secs_f64();
         let mut class = OutcomeClass::SyntaxError;
-        for (method, config) in [
-            ("llm-p-fd", "fd-lama-first"),
-            ("llm-p-ff", "fd-lazy-greedy-ff-pref"),
-        ] {
-            if !methods.iter().any(|m| m == method) {
-                continue;
-            }
+        for (method, config) in todo {
             let started = Instant::now();
             class = match (&tr.failure, &tr.task) {
                 (Some(f), _) => f.class,
@@ -510,6 +585,9 @@ fn run_isr(
         .map(|i| (i.problem.clone(), i.optimal_plan.clone()))
         .collect();
     for (done, inst) in (1..).zip(&bench.instances) {
+        if journal.has(&bench.domain, "isr-llm", inst) {
+            continue;
+        }
         let started = Instant::now();
         let mut plan: Option<Vec<String>> = None;
         let mut fd_error = None;
@@ -989,7 +1067,14 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<Exit, String> {
         None
     };
     let started = Instant::now();
-    let mut journal = Journal::create(a.out.join("results.jsonl"), cancel.clone())?;
+    let mut journal = Journal::open(a.out.join("results.jsonl"), a.resume, cancel.clone())?;
+    if a.resume {
+        eprintln!(
+            "resuming: {} finished records in {}",
+            journal.records.len(),
+            a.out.join("results.jsonl").display()
+        );
+    }
     let mut timing = String::new();
     let mut interrupted = false;
     'benches: for b in &benches {
@@ -1119,7 +1204,7 @@ fn run_inner(a: &TranslateBenchArgs) -> Result<Exit, String> {
             "# plahx bench translate\n\n```sh\n{}\n```\n\n{}Files: table1_success.md, table2_tokens.md, fig2_outcomes.md/.svg/.png, tokens_vs_k.md/.svg/.png, speed.md, results.jsonl (one line per method × instance).\n",
             cmdline.join(" "),
             if interrupted {
-                format!("Interrupted (Ctrl-C) after {} records: the tables hold the finished tasks only. Rerun the same command to go on; the completion cache answers the finished tasks.\n\n", records.len())
+                format!("Interrupted (Ctrl-C) after {} records: the tables hold the finished tasks only. Rerun the same command to go on (the completion cache answers the finished tasks), or add `--resume` to keep them without asking it again.\n\n", records.len())
             } else {
                 String::new()
             }
