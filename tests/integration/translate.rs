@@ -346,28 +346,31 @@ fn solve_with_the_small_embedded_default_reports_its_failure_class() {
     }
 }
 
+/// `plahx bench translate` of PLAHX with the oracle on `bench`, writing to `out`.
+fn oracle_bench(dir: &Path, bench: &Path, out: &Path) -> Command {
+    let mut c = plahx_in(dir);
+    c.args([
+        "bench",
+        "translate",
+        "--methods",
+        "plahx",
+        "--llm",
+        "oracle",
+    ])
+    .arg("--bench")
+    .arg(bench)
+    .arg("--out")
+    .arg(out);
+    c
+}
+
 #[test]
 fn bench_translate_with_the_oracle_writes_its_tables_and_figures() {
     let tmp = tempfile::tempdir().unwrap();
     let bench = generated_blocks(tmp.path(), 3);
     let out = tmp.path().join("tr");
-    let o = plahx_in(tmp.path())
-        .args([
-            "bench",
-            "translate",
-            "--methods",
-            "plahx",
-            "--llm",
-            "oracle",
-            "--count",
-            "3",
-            "--fewer-facts-runs",
-            "off,on",
-        ])
-        .arg("--bench")
-        .arg(&bench)
-        .arg("--out")
-        .arg(&out)
+    let o = oracle_bench(tmp.path(), &bench, &out)
+        .args(["--count", "3", "--fewer-facts-runs", "off,on"])
         .output()
         .unwrap();
     assert_eq!(code(&o), 0, "{}", stderr(&o));
@@ -460,20 +463,8 @@ fn bench_translate_resume_runs_only_the_missing_tasks() {
     let bench = generated_blocks(tmp.path(), 3);
     let out = tmp.path().join("tr");
     let sweep = |count: &str, resume: bool| {
-        let mut c = plahx_in(tmp.path());
-        c.args([
-            "bench",
-            "translate",
-            "--methods",
-            "plahx",
-            "--llm",
-            "oracle",
-        ])
-        .args(["--grammar", "on", "--no-cache", "--count", count])
-        .arg("--bench")
-        .arg(&bench)
-        .arg("--out")
-        .arg(&out);
+        let mut c = oracle_bench(tmp.path(), &bench, &out);
+        c.args(["--grammar", "on", "--no-cache", "--count", count]);
         if resume {
             c.arg("--resume");
         }

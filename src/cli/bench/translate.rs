@@ -154,8 +154,6 @@ struct Journal {
     file: std::fs::File,
     path: PathBuf,
     records: Vec<Record>,
-    /// (domain, method, instance id) of every record, to skip resumed tasks.
-    done: HashSet<(String, String, String)>,
     cancel: Arc<AtomicBool>,
 }
 
@@ -173,20 +171,17 @@ impl Journal {
         };
         // Rewritten rather than appended to: a line cut short by a kill is dropped, not
         // continued.
-        let mut file =
-            std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        for r in &kept {
-            let line = serde_json::to_string(r).expect("records serialise");
-            writeln!(file, "{line}").map_err(|e| format!("{}: {e}", path.display()))?;
-        }
-        let done = kept.iter().map(Record::key).collect();
-        Ok(Journal {
+        let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut journal = Journal {
             file,
             path,
-            records: kept,
-            done,
+            records: Vec::new(),
             cancel,
-        })
+        };
+        for r in kept {
+            journal.write(r)?;
+        }
+        Ok(journal)
     }
 
     /// Keeps `r`, unless Ctrl-C came while it was made: a Fast Downward run killed by the
@@ -195,23 +190,22 @@ impl Journal {
         if self.cancel.load(Ordering::SeqCst) {
             return Err(INTERRUPTED.into());
         }
+        self.write(r)
+    }
+
+    fn write(&mut self, r: Record) -> Result<(), String> {
         let line = serde_json::to_string(&r).expect("records serialise");
         writeln!(self.file, "{line}").map_err(|e| format!("{}: {e}", self.path.display()))?;
-        self.done.insert(r.key());
         self.records.push(r);
         Ok(())
     }
 
     /// Whether `method` has a record for `inst` of `domain` (from this run or a resumed one).
+    /// A scan: one per task, beside a model call that takes seconds.
     fn has(&self, domain: &TargetDomain, method: &str, inst: &Instance) -> bool {
-        self.done
-            .contains(&(domain.name.clone(), method.to_string(), inst.id.clone()))
-    }
-}
-
-impl Record {
-    fn key(&self) -> (String, String, String) {
-        (self.domain.clone(), self.method.clone(), self.id.clone())
+        self.records
+            .iter()
+            .any(|r| r.id == inst.id && r.method == method && r.domain == domain.name)
     }
 }
 
