@@ -15,7 +15,7 @@
 //! The target (issue 2): on every instance our search at least 1.5× faster than FD's, with a
 //! plan no longer than FD's.
 
-use super::baselines::{fast_downward, median, run_fd, shared_dir, thread_cpu_seconds};
+use super::baselines::{fast_downward, median, run_fd, thread_cpu_seconds};
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::ground::{ground, GroundTask};
@@ -226,30 +226,13 @@ fn fmt_secs(v: Option<f64>) -> String {
 }
 
 pub fn run(a: CompareArgs) -> Exit {
-    let shared = match shared_dir(&a.shared) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    let fd_driver = match fast_downward(&a.fast_downward) {
-        Ok(fd) => fd,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    let insts = match instances(&a.instances, &shared) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    if cfg!(debug_assertions) {
-        eprintln!("warning: this is a debug build; build with --release for meaningful timings");
-    }
+    super::exit_of(measure_all(&a))
+}
+
+fn measure_all(a: &CompareArgs) -> Result<Exit, Exit> {
+    let shared = super::timing_shared_dir(&a.shared)?;
+    let fd_driver = super::input(fast_downward(&a.fast_downward))?;
+    let insts = super::input(instances(&a.instances, &shared))?;
     let mut rows = Vec::new();
     let mut failed = false;
     for inst in &insts {
@@ -322,11 +305,7 @@ pub fn run(a: CompareArgs) -> Exit {
     if !a.json {
         print_table(&rows, a.repeat);
     }
-    if failed {
-        Exit::Failure
-    } else {
-        Exit::Success
-    }
+    Ok(if failed { Exit::Failure } else { Exit::Success })
 }
 
 fn print_table(rows: &[Row], repeat: u32) {

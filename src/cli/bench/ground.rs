@@ -8,7 +8,7 @@
 //! affects both alike). With `--fd`, Fast Downward's driver runs its translator alone (`--translate`) on the
 //! same files and its "Translator operators" line is reported beside ours.
 
-use super::baselines::{fast_downward, median, shared_dir, thread_cpu_seconds, FastDownward};
+use super::baselines::{fast_downward, median, thread_cpu_seconds, FastDownward};
 use crate::cli::Exit;
 use clap::Args;
 use plahx_core::ground::{ground_with, GroundOptions, GroundTask, H2Mode};
@@ -281,35 +281,18 @@ fn summaries(rows: &[Row]) -> Vec<Row> {
 }
 
 pub fn run(a: GroundBenchArgs) -> Exit {
-    let shared = match shared_dir(&a.shared) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    if cfg!(debug_assertions) {
-        eprintln!("warning: this is a debug build; build with --release for meaningful timings");
-    }
-    let insts = match instances(&a, &shared) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    let fd = match a.fd.then(|| fast_downward(&a.fast_downward)).transpose() {
-        Ok(fd) => fd,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
+    super::exit_of(measure_all(&a))
+}
+
+fn measure_all(a: &GroundBenchArgs) -> Result<Exit, Exit> {
+    let shared = super::timing_shared_dir(&a.shared)?;
+    let insts = super::input(instances(a, &shared))?;
+    let fd = super::input(a.fd.then(|| fast_downward(&a.fast_downward)).transpose())?;
     let work = std::env::temp_dir().join(format!("plahx-bench-ground-{}", std::process::id()));
     let mut rows = Vec::new();
     for (k, inst) in insts.iter().enumerate() {
         eprintln!("[{}/{}] {}/{}", k + 1, insts.len(), inst.folder, inst.name);
-        match measure(inst, fd.as_ref(), &a, &work) {
+        match measure(inst, fd.as_ref(), a, &work) {
             Ok(row) => {
                 if a.json {
                     println!("{}", serde_json::to_string(&row).expect("rows serialise"));
@@ -319,7 +302,7 @@ pub fn run(a: GroundBenchArgs) -> Exit {
             Err(e) => {
                 eprintln!("error: {e}");
                 let _ = std::fs::remove_dir_all(&work);
-                return Exit::Failure;
+                return Err(Exit::Failure);
             }
         }
     }
@@ -334,5 +317,5 @@ pub fn run(a: GroundBenchArgs) -> Exit {
         println!();
         print_table(&sums);
     }
-    Exit::Success
+    Ok(Exit::Success)
 }

@@ -75,3 +75,29 @@ fn groups_in_order<'a>(groups: impl Iterator<Item = &'a str>) -> Vec<String> {
     }
     out
 }
+
+/// `r`, or the bad-input exit after printing its error: what a bench does with a flag or a
+/// file it cannot use.
+fn input<T>(r: Result<T, String>) -> Result<T, Exit> {
+    r.map_err(|e| {
+        eprintln!("error: {e}");
+        Exit::InputError
+    })
+}
+
+/// `../shared` (or `--shared`) for a bench that reports timings, warning first when this
+/// build's timings would mislead.
+fn timing_shared_dir(arg: &Option<std::path::PathBuf>) -> Result<std::path::PathBuf, Exit> {
+    let shared = input(baselines::shared_dir(arg))?;
+    if cfg!(debug_assertions) {
+        eprintln!("warning: this is a debug build; build with --release for meaningful timings");
+    }
+    Ok(shared)
+}
+
+/// The exit of a bench body whose early returns are `Err(exit)`.
+fn exit_of(body: Result<Exit, Exit>) -> Exit {
+    match body {
+        Ok(exit) | Err(exit) => exit,
+    }
+}

@@ -10,7 +10,7 @@
 //! Ratios are per domain: the sum of a planner's times over the instances both it and
 //! lama-first solved, divided by lama-first's sum.
 
-use super::baselines::{ipc_problem_sets, rows, run_bench_spec, shared_dir, Row, Run};
+use super::baselines::{ipc_problem_sets, rows, run_bench_spec, Row, Run};
 use crate::cli::sweep::spec::{GenerateSet, Spec};
 use crate::cli::Exit;
 use clap::Args;
@@ -109,32 +109,18 @@ fn spec(a: &PlannersArgs, shared: &Path) -> Result<Spec, String> {
 }
 
 pub fn run(a: PlannersArgs) -> Exit {
-    let shared = match shared_dir(&a.shared) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    if cfg!(debug_assertions) {
-        eprintln!("warning: this is a debug build; build with --release for meaningful timings");
-    }
-    let spec = match spec(&a, &shared) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    let lines = match run_bench_spec(
+    super::exit_of(measure_all(&a))
+}
+
+fn measure_all(a: &PlannersArgs) -> Result<Exit, Exit> {
+    let shared = super::timing_shared_dir(&a.shared)?;
+    let spec = super::input(spec(a, &shared))?;
+    let lines = run_bench_spec(
         &spec,
         a.work_dir.as_deref(),
         a.workers,
         a.fast_downward.clone(),
-    ) {
-        Ok(l) => l,
-        Err(exit) => return exit,
-    };
+    )?;
     let mut keys: Vec<(String, String)> = Vec::new();
     for l in &lines {
         let k = (l.group.clone(), l.instance.clone());
@@ -151,7 +137,7 @@ pub fn run(a: PlannersArgs) -> Exit {
     } else {
         print_tables(&rows, &summaries);
     }
-    Exit::Success
+    Ok(Exit::Success)
 }
 
 fn summarise(rows: &[Row]) -> Vec<Summary> {

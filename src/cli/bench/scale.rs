@@ -18,9 +18,7 @@
 //! population size, with islands of 20 members (N_pop / 20 islands, at least one), and prints
 //! success, seconds to the first plan, the best cost and the source per N_pop.
 
-use super::baselines::{
-    instance_keys, ipc_problem_sets, median, rows, run_bench_spec, shared_dir, Row, Run,
-};
+use super::baselines::{instance_keys, ipc_problem_sets, median, rows, run_bench_spec, Row, Run};
 use crate::cli::sweep::spec::{ProblemSet, Spec};
 use crate::cli::Exit;
 use clap::Args;
@@ -102,35 +100,18 @@ struct Summary {
 }
 
 pub fn run(a: ScaleArgs) -> Exit {
-    let shared = match shared_dir(&a.shared) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    if cfg!(debug_assertions) {
-        eprintln!("warning: this is a debug build; build with --release for meaningful timings");
-    }
-    let sets = match ipc_problem_sets(&a.ipc, &shared, "") {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    let config = match bench_config(a.config.as_deref(), a.paper, a.seed) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-    };
-    if a.pop.is_empty() {
-        compare(&a, sets, &config)
+    super::exit_of(measure_all(&a))
+}
+
+fn measure_all(a: &ScaleArgs) -> Result<Exit, Exit> {
+    let shared = super::timing_shared_dir(&a.shared)?;
+    let sets = super::input(ipc_problem_sets(&a.ipc, &shared, ""))?;
+    let config = super::input(bench_config(a.config.as_deref(), a.paper, a.seed))?;
+    Ok(if a.pop.is_empty() {
+        compare(a, sets, &config)
     } else {
-        pop_scaling(&a, sets, &config)
-    }
+        pop_scaling(a, sets, &config)
+    })
 }
 
 /// The PLAHX configuration of a benchmark: `file` (over the paper's configuration when
