@@ -1,12 +1,6 @@
 #!/bin/bash
 # Served (xllamacpp on 127.0.0.1:18080, server.py), fifth round: goes on with --resume.
 cd "$(dirname "$0")"
-run() { # method domain tag
-  ./plahx-bin bench translate --bench g-$2 --methods $1 --count 50 --grammar on,off --repair 1 \
-    --k-sweep 0 --speed 0 --llm openai --llm-url http://127.0.0.1:18080/v1 --model smollm2 --llm-timeout 600 \
-    --resume --out srv-$2-$3 >> srv-$2-$3.log 2>&1
-  echo "$(date +%T) srv $1 $2 rc=$?" >> sweep.done
-}
-run llm-p-fd,llm-p-ff grippers llmp
-run llm-p-fd,llm-p-ff hanoi llmp
-run llm-p-fd,llm-p-ff rearrangement llmp
+./row.sh srv llm-p-fd,llm-p-ff grippers srv-grippers-llmp
+./row.sh srv llm-p-fd,llm-p-ff hanoi srv-hanoi-llmp
+./row.sh srv llm-p-fd,llm-p-ff rearrangement srv-rearrangement-llmp
