@@ -43,6 +43,8 @@ pub fn to_line(e: &v1::JobEvent) -> String {
             p.cost, p.island, p.generation
         ),
         Some(Kind::Worker(w)) => format!("worker {} {} {}", w.worker, w.change, w.detail),
+        Some(Kind::Solve(s)) if s.plan_job.is_empty() => s.stage.clone(),
+        Some(Kind::Solve(s)) => format!("{} Z #{} as job {}", s.stage, s.attempt, s.plan_job),
         Some(Kind::Result(r)) if r.error.is_empty() => "finished".to_string(),
         Some(Kind::Result(r)) => format!("failed: {}", r.error),
         None => "?".into(),
@@ -69,6 +71,10 @@ pub fn to_json(e: &v1::JobEvent) -> serde_json::Value {
         Some(Kind::Worker(w)) => (
             "worker",
             serde_json::json!({"worker": w.worker, "change": w.change, "detail": w.detail}),
+        ),
+        Some(Kind::Solve(s)) => (
+            "solve",
+            serde_json::json!({"stage": s.stage, "attempt": s.attempt, "plan_job": s.plan_job, "z": s.z}),
         ),
         Some(Kind::Result(r)) => ("result", serde_json::json!({"error": r.error})),
         None => ("unknown", serde_json::json!({})),

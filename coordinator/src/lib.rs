@@ -1,7 +1,7 @@
-//! The PLAHX coordinator: accepts jobs, grounds each task once, places its islands on the
-//! workers it has, owns f_global, the archive and termination (the same
-//! [`plahx_core::plahx::Driver`] as the in-process planner), validates every plan a worker
-//! reports, and journals jobs to its state directory.
+//! The PLAHX coordinator: accepts jobs (and tasks in words, which it translates into jobs),
+//! grounds each task once, places its islands on the workers it has, owns f_global, the
+//! archive and termination (the same [`plahx_core::plahx::Driver`] as the in-process
+//! planner), validates every plan a worker reports, and journals jobs to its state directory.
 //!
 //! Modules:
 //! - [`options`]: settings (the bind and token rules are `plahx_proto::grpc`'s);
@@ -10,6 +10,7 @@
 //! - [`service`]: the `Cluster` (workers) and `Jobs` (clients) gRPC services;
 //! - [`scheduler`]: the job queue, workers pulling jobs as they free up;
 //! - [`job`]: one job from submission to validated result;
+//! - [`solve`]: a task in words, translated here and planned as jobs;
 //! - [`archipelago`]: a job's islands on the workers, behind the core's `Archipelago` trait,
 //!   and [`lending`], its bookkeeping of searches idle workers borrow;
 //! - [`journal`]: the state directory;
@@ -27,6 +28,7 @@ pub mod registry;
 pub mod scheduler;
 pub mod service;
 pub mod shm;
+pub mod solve;
 pub mod state;
 
 pub use options::CoordinatorOptions;

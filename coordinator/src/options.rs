@@ -40,6 +40,8 @@ pub struct CoordinatorOptions {
     /// Serve zenoh membership and events on this address (a router; port 0: any free
     /// port); none: off.
     pub zenoh_listen: Option<SocketAddr>,
+    /// The translator of `Solve` requests (`plahx coordinator --llm …`), built on the first.
+    pub translate: plahx_translate::TranslateConfig,
 }
 
 impl Default for CoordinatorOptions {
@@ -59,6 +61,7 @@ impl Default for CoordinatorOptions {
             steal: true,
             cluster: "plahx".into(),
             zenoh_listen: None,
+            translate: Default::default(),
         }
     }
 }

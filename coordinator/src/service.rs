@@ -314,8 +314,68 @@ impl Jobs for JobsService {
         &self,
         request: Request<v1::CancelRequest>,
     ) -> Result<Response<v1::CancelReply>, Status> {
-        let cancelled = self.shared.cancel_job(&request.into_inner().job_id);
+        let id = request.into_inner().job_id;
+        let cancelled = self.shared.cancel_job(&id) || self.shared.solves.cancel(&self.shared, &id);
         Ok(Response::new(v1::CancelReply { cancelled }))
+    }
+
+    type SolveStream = Out<v1::JobEvent>;
+
+    async fn solve(
+        &self,
+        request: Request<v1::SolveRequest>,
+    ) -> Result<Response<Self::SolveStream>, Status> {
+        let spec = request
+            .into_inner()
+            .spec
+            .ok_or_else(|| Status::invalid_argument("missing `spec`"))?;
+        let input = crate::solve::read_request(spec).map_err(Status::invalid_argument)?;
+        let (id, control) = self.shared.solves.begin();
+        let (tx, rx) = mpsc::unbounded_channel();
+        // Subscribed before the solve starts, so none of its events is missed.
+        let mut events = self.shared.events.subscribe();
+        let shared = self.shared.clone();
+        let runtime = tokio::runtime::Handle::current();
+        let solve = {
+            let (shared, id, control) = (shared.clone(), id.clone(), control.clone());
+            tokio::task::spawn_blocking(move || {
+                crate::solve::run(&shared, &id, input, &control, runtime)
+            })
+        };
+        tokio::spawn(async move {
+            let mut solve = solve;
+            let mut plan_jobs = std::collections::HashSet::new();
+            let mut gone = false;
+            let outcome = loop {
+                tokio::select! {
+                    done = &mut solve => break done.unwrap_or_else(|e| {
+                        job::JobError::Internal(format!("the solve failed: {e}")).outcome()
+                    }),
+                    ev = events.recv() => {
+                        let Ok(ev) = ev else { continue };
+                        if let (true, Some(v1::job_event::Kind::Solve(s))) = (ev.job_id == id, &ev.kind) {
+                            plan_jobs.insert(s.plan_job.clone());
+                        }
+                        // The plan jobs' results are part of the solve's report, sent below.
+                        let mine = (ev.job_id == id || ev.job_id.is_empty() || plan_jobs.contains(&ev.job_id))
+                            && !matches!(ev.kind, Some(v1::job_event::Kind::Result(_)));
+                        if mine {
+                            let _ = tx.send(Ok(ev));
+                        }
+                    }
+                    _ = tx.closed(), if !gone => {
+                        gone = true;
+                        shared.solves.cancel(&shared, &id);
+                    }
+                }
+            };
+            shared.solves.end(&id);
+            let mut ended = result_event(&id, &outcome);
+            ended.seconds = shared.started.elapsed().as_secs_f64();
+            let _ = shared.events.send(ended);
+            let _ = tx.send(final_event(&id, &outcome));
+        });
+        Ok(Response::new(Box::pin(UnboundedReceiverStream::new(rx))))
     }
 
     type WatchStream = Out<v1::JobEvent>;

@@ -90,6 +90,8 @@ pub struct Shared {
     pub finished: std::sync::atomic::AtomicU32,
     /// This cluster's iceoryx2 prefix and limits; `None`: shared memory is off.
     pub shm: Option<plahx_proto::shm::ShmConfig>,
+    /// Tasks in words being translated and planned, and their translator.
+    pub solves: crate::solve::Solves,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -115,6 +117,7 @@ impl Shared {
             started: Instant::now(),
             finished: Default::default(),
             shm,
+            solves: Default::default(),
         }
     }
 

@@ -1,5 +1,5 @@
-//! The client side of the cluster: submit a job to a coordinator and follow it to its result
-//! (`plahx plan --cluster`), or print a coordinator's events (`plahx watch`).
+//! The client side of the cluster: submit a job (`plahx plan --cluster`) or a task in words
+//! (`plahx solve --cluster`) to a coordinator and follow it to its result.
 
 use super::daemon::runtime;
 use plahx_core::planner::PlanReport;
@@ -23,6 +23,8 @@ pub enum ClusterError {
     Input(String),
     /// Unreachable coordinator, no workers, a failed stream.
     Resource(String),
+    /// Stopped by Ctrl-C before it had a report.
+    Cancelled(String),
     Internal(String),
 }
 
@@ -30,6 +32,7 @@ fn classify(class: &str, message: String) -> ClusterError {
     match class {
         "input" => ClusterError::Input(message),
         "resource" => ClusterError::Resource(message),
+        "cancelled" => ClusterError::Cancelled(message),
         _ => ClusterError::Internal(message),
     }
 }
@@ -81,11 +84,11 @@ pub fn submit_as(
     job_id: String,
     cancel: Arc<AtomicBool>,
 ) -> Result<ClusterResult, ClusterError> {
-    runtime().block_on(async move {
+    let json = runtime().block_on(async move {
         let mut client = jobs_client(url, token)
             .await
             .map_err(ClusterError::Resource)?;
-        let mut stream = client
+        let stream = client
             .submit(v1::SubmitRequest {
                 spec: Some(spec),
                 job_id,
@@ -94,57 +97,93 @@ pub fn submit_as(
             .await
             .map_err(|s| classify(plahx_proto::grpc::error_class(s.code()), status_message(&s)))?
             .into_inner();
-        let mut job = String::new();
-        let mut cancel_sent = false;
-        loop {
-            let next = tokio::select! {
-                m = stream.message() => m,
-                _ = tokio::time::sleep(Duration::from_millis(50)) => {
-                    if cancel.load(Ordering::Relaxed) && !cancel_sent && !job.is_empty() {
-                        cancel_sent = true;
-                        let _ = client.cancel(v1::CancelRequest { job_id: job.clone() }).await;
-                    }
-                    continue;
-                }
-            };
-            let event = match next {
-                Ok(Some(e)) => e,
-                Ok(None) => {
-                    return Err(ClusterError::Resource(
-                        "the coordinator closed the job's stream without a result".into(),
-                    ))
-                }
-                // A failed job ends its stream with the status of its error class.
-                Err(s) => {
-                    let class = plahx_proto::grpc::error_class(s.code());
-                    let message = match s.code() {
-                        tonic::Code::InvalidArgument | tonic::Code::Internal => {
-                            s.message().to_string()
-                        }
-                        _ => status_message(&s),
-                    };
-                    return Err(classify(class, message));
-                }
-            };
-            if job.is_empty() {
-                job = event.job_id.clone();
-            }
-            match event.kind {
-                Some(Kind::Result(r)) => {
-                    if !r.error.is_empty() {
-                        return Err(classify(&r.error_class, r.error));
-                    }
-                    let json: serde_json::Value = serde_json::from_str(&r.report_json)
-                        .map_err(|e| ClusterError::Internal(format!("unreadable report: {e}")))?;
-                    let report: PlanReport = serde_json::from_value(json.clone())
-                        .map_err(|e| ClusterError::Internal(format!("unreadable report: {e}")))?;
-                    return Ok(ClusterResult { report, json });
-                }
-                Some(kind) => log_event(&event.job_id, event.seconds, &kind),
-                None => {}
-            }
-        }
+        follow(&mut client, stream, &cancel).await
+    })?;
+    let report: PlanReport = serde_json::from_value(json.clone())
+        .map_err(|e| ClusterError::Internal(format!("unreadable report: {e}")))?;
+    Ok(ClusterResult { report, json })
+}
+
+/// Hands a task in words to the coordinator (`plahx solve --cluster`), which translates and
+/// plans it; the result is the JSON `plahx solve --json` prints. Ctrl-C as in [`submit`].
+pub fn solve(
+    url: &str,
+    token: Option<Token>,
+    spec: v1::SolveSpec,
+    cancel: Arc<AtomicBool>,
+) -> Result<serde_json::Value, ClusterError> {
+    runtime().block_on(async move {
+        let mut client = jobs_client(url, token)
+            .await
+            .map_err(ClusterError::Resource)?;
+        let stream = client
+            .solve(v1::SolveRequest { spec: Some(spec) })
+            .await
+            .map_err(|s| classify(plahx_proto::grpc::error_class(s.code()), status_message(&s)))?
+            .into_inner();
+        follow(&mut client, stream, &cancel).await
     })
+}
+
+type Client = JobsClient<
+    tonic::service::interceptor::InterceptedService<tonic::transport::Channel, AttachToken>,
+>;
+
+/// Follows a job's (or solve's) event stream to its result, logging the events; the first
+/// Ctrl-C (`cancel`) sends `Cancel` and keeps waiting for the (cancelled) result.
+async fn follow(
+    client: &mut Client,
+    mut stream: tonic::Streaming<v1::JobEvent>,
+    cancel: &AtomicBool,
+) -> Result<serde_json::Value, ClusterError> {
+    let mut job = String::new();
+    let mut cancel_sent = false;
+    loop {
+        let next = tokio::select! {
+            m = stream.message() => m,
+            _ = tokio::time::sleep(Duration::from_millis(50)) => {
+                if cancel.load(Ordering::Relaxed) && !cancel_sent && !job.is_empty() {
+                    cancel_sent = true;
+                    let _ = client.cancel(v1::CancelRequest { job_id: job.clone() }).await;
+                }
+                continue;
+            }
+        };
+        let event = match next {
+            Ok(Some(e)) => e,
+            Ok(None) => {
+                return Err(ClusterError::Resource(
+                    "the coordinator closed the job's stream without a result".into(),
+                ))
+            }
+            // A failed job ends its stream with the status of its error class.
+            Err(s) => {
+                let class = match s.code() {
+                    tonic::Code::Cancelled => "cancelled",
+                    code => plahx_proto::grpc::error_class(code),
+                };
+                let message = match s.code() {
+                    tonic::Code::InvalidArgument | tonic::Code::Internal => s.message().to_string(),
+                    _ => status_message(&s),
+                };
+                return Err(classify(class, message));
+            }
+        };
+        if job.is_empty() {
+            job = event.job_id.clone();
+        }
+        match event.kind {
+            Some(Kind::Result(r)) => {
+                if !r.error.is_empty() {
+                    return Err(classify(&r.error_class, r.error));
+                }
+                return serde_json::from_str(&r.report_json)
+                    .map_err(|e| ClusterError::Internal(format!("unreadable report: {e}")));
+            }
+            Some(kind) => log_event(&event.job_id, event.seconds, &kind),
+            None => {}
+        }
+    }
 }
 
 fn log_event(job: &str, seconds: f64, kind: &Kind) {
@@ -175,6 +214,14 @@ fn log_event(job: &str, seconds: f64, kind: &Kind) {
             w.worker,
             w.change,
             w.detail
+        ),
+        Kind::Solve(s) if s.plan_job.is_empty() => tracing::info!(job, "{}", s.stage),
+        Kind::Solve(s) => tracing::info!(
+            job,
+            "Z #{} checked; planning it as job {}:\n{}",
+            s.attempt,
+            s.plan_job,
+            s.z.trim_end()
         ),
         Kind::Result(_) => {}
     }

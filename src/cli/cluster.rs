@@ -1,4 +1,4 @@
-//! `plahx cluster --workers N -- plan …`: the single-machine mode. It starts a coordinator
+//! `plahx cluster --workers N -- plan …` (or `-- solve …`): the single-machine mode. It starts a coordinator
 //! and N workers as child processes of this one, runs the command against them, then stops
 //! and reaps them all. Children die with this process (PR_SET_PDEATHSIG), run in their own
 //! process group (a Ctrl-C at the terminal reaches the command, which cancels its job, not
@@ -16,9 +16,13 @@ use std::time::{Duration, Instant};
 Example:
   plahx cluster --workers 2 -- plan --example blocksworld
   plahx cluster --workers 2 --transport grpc -- plan -d domain.pddl -p problem.pddl --json
+  plahx cluster --workers 2 -- solve --domain hanoi --llm-url http://127.0.0.1:8080/v1 \"TASK\"
 
-The command after `--` is a `plahx` subcommand that takes --cluster (plan); it is run with \
---cluster pointing at the coordinator started here. Its exit code is this command's.")]
+The command after `--` is a `plahx` subcommand that takes --cluster (plan, solve); it is run \
+with --cluster pointing at the coordinator started here. The model flags of `solve` (--llm, \
+--model-path, --llm-url, --model, --api-key-env, --llm-timeout, --context, --llm-threads, \
+--no-cache, --no-prefix-reuse) go to the coordinator, which translates. Its exit code is this \
+command's.")]
 pub struct ClusterArgs {
     /// Worker processes to start.
     #[arg(long, default_value_t = 2, value_name = "N")]
@@ -176,9 +180,12 @@ pub fn run(a: ClusterArgs) -> Exit {
         eprintln!("error: --workers must be at least 1");
         return Exit::InputError;
     }
-    if a.command.first().map(String::as_str) != Some("plan") {
+    if !matches!(
+        a.command.first().map(String::as_str),
+        Some("plan" | "solve")
+    ) {
         eprintln!(
-            "error: the command after `--` must be `plan …` (got `{}`)",
+            "error: the command after `--` must be `plan …` or `solve …` (got `{}`)",
             a.command.join(" ")
         );
         return Exit::InputError;
@@ -297,10 +304,66 @@ fn remove_shared_memory(prefix: &str) {
     }
 }
 
+/// The `plahx solve` flags that choose and run the model, with whether each takes a value:
+/// on the cluster they belong to the coordinator, which translates.
+const MODEL_FLAGS: [(&str, bool); 10] = [
+    ("--llm", true),
+    ("--model-path", true),
+    ("--llm-url", true),
+    ("--model", true),
+    ("--api-key-env", true),
+    ("--llm-timeout", true),
+    ("--context", true),
+    ("--llm-threads", true),
+    ("--no-cache", false),
+    ("--no-prefix-reuse", false),
+];
+
+/// Splits a `solve …` command into its own arguments and the model flags the coordinator
+/// takes (`--flag value` and `--flag=value` both); arguments after a bare `--` are the
+/// task's words and stay.
+///
+/// ```text
+/// solve -d blocks --llm oracle TEXT  →  (solve -d blocks TEXT, --llm oracle)
+/// ```
+fn split_model_flags(command: &[String]) -> (Vec<String>, Vec<String>) {
+    let (mut own, mut model) = (Vec::new(), Vec::new());
+    let mut args = command.iter();
+    while let Some(arg) = args.next() {
+        if arg == "--" {
+            own.push(arg.clone());
+            own.extend(args.by_ref().cloned());
+            break;
+        }
+        let name = arg.split('=').next().unwrap_or(arg);
+        match MODEL_FLAGS.iter().find(|(f, _)| *f == name) {
+            Some((_, takes_value)) => {
+                model.push(arg.clone());
+                if *takes_value && !arg.contains('=') {
+                    model.extend(args.next().cloned());
+                }
+            }
+            None => own.push(arg.clone()),
+        }
+    }
+    (own, model)
+}
+
 fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
-    let mut cluster =
-        LocalCluster::start(a.workers, &a.transport, a.threads, a.state_dir.as_deref())?;
+    let (command, coordinator_flags) = if a.command[0] == "solve" {
+        split_model_flags(&a.command)
+    } else {
+        (a.command.clone(), Vec::new())
+    };
+    let coordinator_flags: Vec<&str> = coordinator_flags.iter().map(String::as_str).collect();
+    let mut cluster = LocalCluster::start_with(
+        a.workers,
+        &a.transport,
+        a.threads,
+        a.state_dir.as_deref(),
+        &coordinator_flags,
+    )?;
     let url = cluster.url.clone();
     eprintln!(
         "cluster: coordinator at {url}, {} workers over {}",
@@ -310,7 +373,7 @@ fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
     // this process waits for it instead of dying.
     let _ = ctrlc::set_handler(|| {});
     let status = Command::new(&exe)
-        .args(&a.command)
+        .args(&command)
         .args(["--cluster", &url])
         .status()
         .map_err(|e| format!("cannot run the command: {e}"))?;
@@ -319,6 +382,7 @@ fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
         Some(0) => Exit::Success,
         Some(1) => Exit::Failure,
         Some(2) => Exit::InputError,
+        Some(3) => Exit::TranslationFailed,
         Some(10) => Exit::Unsolvable,
         Some(12) => Exit::NoPlanIncomplete,
         Some(21) => Exit::NodeLimit,
@@ -327,4 +391,25 @@ fn run_cluster(a: &ClusterArgs) -> Result<Exit, String> {
         Some(130) | None => Exit::Interrupted,
         Some(_) => Exit::Failure,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_model_flags;
+
+    fn words(s: &str) -> Vec<String> {
+        s.split(' ').map(String::from).collect()
+    }
+
+    #[test]
+    fn model_flags_of_a_solve_go_to_the_coordinator_and_the_task_words_stay() {
+        let (own, model) = split_model_flags(&words(
+            "solve -d blocks --llm oracle --shots 2 --llm-url=http://h/v1 --no-cache --json -- --llm",
+        ));
+        assert_eq!(own, words("solve -d blocks --shots 2 --json -- --llm"));
+        assert_eq!(
+            model,
+            words("--llm oracle --llm-url=http://h/v1 --no-cache")
+        );
+    }
 }

@@ -13,7 +13,12 @@ use std::time::Duration;
 #[command(after_help = "\
 The coordinator grounds each submitted task once, places its islands on the workers, owns \
 f_global, the archive and termination, and validates every plan a worker reports. Clients \
-(`plahx plan --cluster URL`, `plahx watch URL`) use the same port.
+(`plahx plan --cluster URL`, `plahx solve --cluster URL`, `plahx watch URL`) use the same port.
+
+A task in words (`plahx solve --cluster`) is translated here, by the model the translation \
+flags below choose (loaded on the first solve), and each checked Z is planned as a job on \
+the workers. A request may set only --shots, --temperature, --max-tokens, --no-grammar, \
+--repair and --fewer-facts; the flags here are their defaults.
 
 Listening beyond 127.0.0.1 needs --token-file; give the same file to workers and clients.")]
 pub struct CoordinatorArgs {
@@ -67,6 +72,8 @@ pub struct CoordinatorArgs {
     /// Off when absent.
     #[arg(long, value_name = "ADDR")]
     zenoh: Option<SocketAddr>,
+    #[command(flatten)]
+    llm: super::llm::LlmFlags,
 }
 
 #[derive(Args, Debug)]
@@ -141,6 +148,13 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         eprintln!("error: {e}");
         return Exit::InputError;
     }
+    let translate = match a.llm.config(None) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+    };
     let options = CoordinatorOptions {
         listen: a.listen,
         state_dir: a.state_dir,
@@ -156,6 +170,7 @@ pub fn coordinator(a: CoordinatorArgs) -> Exit {
         steal: !a.no_steal,
         cluster: a.cluster,
         zenoh_listen: a.zenoh,
+        translate,
     };
     match runtime().block_on(plahx_coordinator::serve(options, stop_signal())) {
         Ok(()) => Exit::Success,

@@ -479,6 +479,10 @@ fn on_cluster(
             eprintln!("error: cluster: {e}");
             Exit::Failure
         }
+        Err(super::client::ClusterError::Cancelled(e)) => {
+            eprintln!("{e}");
+            Exit::Interrupted
+        }
         Err(super::client::ClusterError::Internal(e)) => {
             eprintln!("internal error: {e}");
             Exit::Failure

@@ -1,7 +1,9 @@
-//! `plahx solve`: a task in words → Z → validated plan, in one process.
+//! `plahx solve`: a task in words → Z → validated plan, in one process, or with `--cluster URL`
+//! on a coordinator, which translates the text with its own model and plans each checked Z
+//! on its workers (`plahx_coordinator::solve`); the plan it returns is validated here again.
 //!
-//! The planning stage is `plahx_translate::solve::LocalPlanner`. A `--cluster URL` flag, when
-//! the cluster exists, will build a cluster `PlanStage` instead; nothing else here changes.
+//! In one process the planning stage is `plahx_translate::solve::LocalPlanner`; on the cluster
+//! the same translation loop runs on the coordinator, so both print the same report.
 
 use super::llm::LlmFlags;
 use super::plan::PlahxFlags;
@@ -12,7 +14,7 @@ use plahx_core::plahx::RunLimits;
 use plahx_core::plan::format_plan;
 use plahx_core::planner::Status;
 use plahx_translate::solve::{solve_text, LocalPlanner, SolveReport};
-use plahx_translate::{OutcomeClass, TargetDomain, TranslateError, Translator};
+use plahx_translate::{OutcomeClass, TargetDomain, TranslateConfig, TranslateError, Translator};
 use std::io::Read;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -32,6 +34,24 @@ pub struct SolveArgs {
     pub llm: LlmFlags,
     #[command(flatten)]
     pub plahx: PlahxFlags,
+    /// Hand the text to the coordinator at URL: it translates with its own model (`plahx
+    /// coordinator --llm …`; here only the per-request settings apply: --shots,
+    /// --temperature, --max-tokens, --no-grammar, --repair, --fewer-facts) and plans on its
+    /// workers; the plan is validated here again, and `--json` adds a `cluster` object.
+    #[arg(long, value_name = "URL", help_heading = "Cluster")]
+    pub cluster: Option<String>,
+    /// File whose first line is the cluster's token (with --cluster).
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "cluster",
+        help_heading = "Cluster"
+    )]
+    pub token_file: Option<PathBuf>,
+    /// With --cluster: spread the islands over the free workers (always), run each plan job
+    /// whole on one worker (never), or let the coordinator decide (auto).
+    #[arg(long, default_value = "always", value_parser = ["auto", "always", "never"], help_heading = "Cluster")]
+    pub spread: String,
 }
 
 /// The task text from the argument, `-` (stdin) or `--task-file`.
@@ -92,6 +112,9 @@ pub fn run(a: SolveArgs) -> Exit {
             return Exit::InputError;
         }
     };
+    if let Some(url) = &a.cluster {
+        return on_cluster(&a, url, &domain, text, plahx);
+    }
     let translator = match translator(&a.llm, a.plahx.config.as_ref()) {
         Ok(t) => t,
         Err(e) => return e,
@@ -133,7 +156,204 @@ fn solve_with_shots(
     plahx_translate::solve::solve_text_with(translator, domain, text, planner, Some(shots))
 }
 
+/// `solve --cluster URL`: the coordinator translates and plans; the plan is checked here on
+/// the Z it came from before it is printed.
+fn on_cluster(
+    a: &SolveArgs,
+    url: &str,
+    domain: &TargetDomain,
+    text: String,
+    plahx: plahx_core::plahx::PlahxConfig,
+) -> Exit {
+    let token = match super::daemon::token(&a.token_file) {
+        Ok(t) => t,
+        Err(e) => return e,
+    };
+    let settings = match request_settings(&a.llm, a.plahx.config.as_ref()) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+    };
+    let demos_json = match &a.task.examples {
+        Some(dir) => {
+            let k = TranslateConfig::default()
+                .with_request(&settings)
+                .map_or(TranslateConfig::default().shots, |c| c.shots);
+            match plahx_translate::demos::from_dir(dir, k, &Default::default()) {
+                Ok(d) => serde_json::to_string(&d).expect("demonstrations serialise"),
+                Err(e) => return error_exit(&e),
+            }
+        }
+        None => String::new(),
+    };
+    // A benchmark domain travels by name, a domain file as its text.
+    let (domain_spec, domain_pddl) = match domain.builtin {
+        Some(d) if !std::path::Path::new(&a.task.domain).is_file() => {
+            (d.name().to_string(), String::new())
+        }
+        _ => (a.task.domain.clone(), domain.pddl.clone()),
+    };
+    let spec = plahx_proto::v1::SolveSpec {
+        domain: domain_spec,
+        domain_pddl,
+        text,
+        translate_toml: settings,
+        demos_json,
+        plan: Some(plahx_proto::v1::JobSpec {
+            planner: "plahx".into(),
+            config_toml: toml::to_string(&plahx).expect("configs serialise"),
+            heuristic: "ff".into(),
+            time_limit_s: a.time_limit,
+            spread: a.spread.clone(),
+            ..Default::default()
+        }),
+    };
+    use super::client::ClusterError;
+    let mut json = match super::client::solve(url, token, spec, interrupt_flag()) {
+        Ok(json) => json,
+        Err(ClusterError::Input(e)) => {
+            eprintln!("error: {e}");
+            return Exit::InputError;
+        }
+        Err(ClusterError::Resource(e)) => {
+            eprintln!("error: cluster: {e}");
+            return Exit::Failure;
+        }
+        Err(ClusterError::Cancelled(e)) => {
+            eprintln!("{e}");
+            return Exit::Interrupted;
+        }
+        Err(ClusterError::Internal(e)) => {
+            eprintln!("internal error: {e}");
+            return Exit::Failure;
+        }
+    };
+    let report: SolveReport = match serde_json::from_value(json.clone()) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("internal error: unreadable solve report from the coordinator: {e}");
+            return Exit::Failure;
+        }
+    };
+    if let Err(e) = revalidate(domain, &report) {
+        eprintln!("internal error: {e}");
+        json["status"] = serde_json::json!("internal_error");
+        if a.json {
+            println!("{json}");
+        }
+        return Exit::Failure;
+    }
+    emit_with(a, &report, Some(&json))
+}
+
+/// Checks a successful report's plan against its own Z, here, with this process's validator.
+fn revalidate(domain: &TargetDomain, r: &SolveReport) -> Result<(), String> {
+    if r.status != OutcomeClass::Success {
+        return Ok(());
+    }
+    let z =
+        r.z.as_deref()
+            .ok_or("the coordinator reported a plan without its Z")?;
+    let (task, _) = plahx_core::abstraction::check(
+        &domain.model,
+        &plahx_core::pddl::SourceFile::new("Z (from the coordinator)", z),
+    )
+    .map_err(|d| format!("the coordinator's Z does not check here: {d}"))?;
+    let mut planner = r
+        .planner
+        .clone()
+        .ok_or("the coordinator reported a plan without the planner's report")?;
+    plahx_core::planner::accept_plan(&task, r.plan.clone(), &mut planner);
+    if planner.status != Status::Solved {
+        return Err(format!(
+            "the coordinator's plan fails validation here: {}",
+            planner.reason.unwrap_or_default()
+        ));
+    }
+    Ok(())
+}
+
+/// The flags that choose or run the model: with --cluster they are the coordinator's.
+fn backend_flags(llm: &LlmFlags) -> Vec<&'static str> {
+    let set = [
+        ("--llm", llm.llm.is_some()),
+        ("--model-path", llm.model_path.is_some()),
+        ("--llm-url", llm.llm_url.is_some()),
+        ("--model", llm.model.is_some()),
+        ("--api-key-env", llm.api_key_env.is_some()),
+        ("--llm-timeout", llm.llm_timeout.is_some()),
+        ("--context", llm.context.is_some()),
+        ("--llm-threads", llm.llm_threads.is_some()),
+        ("--no-cache", llm.no_cache),
+        ("--no-prefix-reuse", llm.no_prefix_reuse),
+    ];
+    set.into_iter()
+        .filter(|(_, on)| *on)
+        .map(|(f, _)| f)
+        .collect()
+}
+
+/// The per-request translation settings of `solve --cluster` as TOML: the config file's
+/// translation keys, then the flags; a backend setting in either is refused by name.
+pub fn request_settings(llm: &LlmFlags, config_file: Option<&PathBuf>) -> Result<String, String> {
+    if let Some(flag) = backend_flags(llm).first() {
+        return Err(format!(
+            "{flag} chooses the model, which with --cluster is the coordinator's: give it to \
+             `plahx coordinator` (or to `plahx cluster … -- solve`, which passes it on)"
+        ));
+    }
+    let mut table = toml::Table::new();
+    if let Some(path) = config_file {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let (_, translate) =
+            super::llm::split_config(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        table = toml::from_str(&translate).map_err(|e| format!("{}: {e}", path.display()))?;
+        if let Some(key) = table
+            .keys()
+            .find(|k| !plahx_translate::config::REQUEST_KEYS.contains(&k.as_str()))
+        {
+            return Err(format!(
+                "{}: `{key}` chooses the model, which with --cluster is the coordinator's",
+                path.display()
+            ));
+        }
+    }
+    let mut set = |key: &str, v: toml::Value| {
+        table.insert(key.to_string(), v);
+    };
+    if let Some(k) = llm.shots {
+        set("shots", toml::Value::Integer(k as i64));
+    }
+    if let Some(t) = llm.temperature {
+        set("temperature", toml::Value::Float(t as f64));
+    }
+    if let Some(m) = llm.max_tokens {
+        set("max_tokens", toml::Value::Integer(m as i64));
+    }
+    if let Some(r) = llm.repair {
+        set("repair", toml::Value::Integer(r as i64));
+    }
+    if llm.no_grammar {
+        set("grammar", toml::Value::Boolean(false));
+    }
+    if llm.fewer_facts {
+        set("complete_facts", toml::Value::Boolean(true));
+    }
+    let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+    TranslateConfig::default().with_request(&text)?;
+    Ok(text)
+}
+
 fn emit(a: &SolveArgs, r: &SolveReport) -> Exit {
+    emit_with(a, r, None)
+}
+
+/// Prints a report; `json`, when given, is what `--json` prints (the cluster's report with its
+/// `cluster` object).
+fn emit_with(a: &SolveArgs, r: &SolveReport, json: Option<&serde_json::Value>) -> Exit {
     let exit = match (r.status, r.planner.as_ref().map(|p| p.status)) {
         (OutcomeClass::Success, _) => Exit::Success,
         (OutcomeClass::PlanInvalid, Some(Status::Unsolvable)) => Exit::Unsolvable,
@@ -143,7 +363,10 @@ fn emit(a: &SolveArgs, r: &SolveReport) -> Exit {
         _ => Exit::TranslationFailed,
     };
     if a.json {
-        println!("{}", serde_json::to_string(r).expect("reports serialise"));
+        match json {
+            Some(j) => println!("{j}"),
+            None => println!("{}", serde_json::to_string(r).expect("reports serialise")),
+        }
         return exit;
     }
     if r.status == OutcomeClass::Success {

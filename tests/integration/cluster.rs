@@ -14,13 +14,13 @@ use std::time::{Duration, Instant};
 const MARK: &str = "PLAHX_TEST_MARK";
 
 /// A coordinator and its workers, killed on drop.
-struct TestCluster {
-    url: String,
+pub(crate) struct TestCluster {
+    pub(crate) url: String,
     /// This cluster's iceoryx2 prefix (unique per test).
     prefix: String,
     coordinator: Child,
     workers: Vec<Child>,
-    dir: tempfile::TempDir,
+    pub(crate) dir: tempfile::TempDir,
     token: Option<PathBuf>,
 }
 
@@ -30,7 +30,7 @@ impl TestCluster {
     }
 
     /// `extra`: more coordinator flags.
-    fn start_with(
+    pub(crate) fn start_with(
         workers: usize,
         transport: &str,
         token: Option<&str>,
@@ -155,7 +155,7 @@ impl TestCluster {
     }
 
     /// Runs `plahx args…`, with the cluster's token when it has one.
-    fn plahx(&self, args: &[&str]) -> std::process::Output {
+    pub(crate) fn plahx(&self, args: &[&str]) -> std::process::Output {
         let mut cmd = self.command();
         cmd.args(args);
         if let Some(t) = &self.token {

@@ -10,6 +10,7 @@ mod deploy;
 mod domains;
 mod mutex;
 mod plahx;
+mod solve_cluster;
 mod sweep;
 mod translate;
 mod transport;

@@ -126,7 +126,51 @@ impl Default for TranslateConfig {
     }
 }
 
+/// The settings one request may choose on a shared translator (a coordinator serving
+/// `plahx solve --cluster`): they change the prompt, the decoding and the loop, never which
+/// model is loaded or where it runs, so one loaded backend serves them all.
+pub const REQUEST_KEYS: [&str; 7] = [
+    "shots",
+    "temperature",
+    "max_tokens",
+    "grammar",
+    "repair",
+    "complete_facts",
+    "seed",
+];
+
 impl TranslateConfig {
+    /// This config with a request's settings (a TOML table of [`REQUEST_KEYS`]) laid over it;
+    /// any other key is refused by name.
+    ///
+    /// ```
+    /// use plahx_translate::{BackendKind, TranslateConfig};
+    /// let served = TranslateConfig { llm: BackendKind::Oracle, ..Default::default() };
+    /// let c = served.with_request("shots = 2\nrepair = 1\n").unwrap();
+    /// assert_eq!((c.llm, c.shots, c.repair), (BackendKind::Oracle, 2, 1));
+    /// assert!(served.with_request("model_path = \"x.gguf\"").unwrap_err().contains("model_path"));
+    /// ```
+    pub fn with_request(&self, settings: &str) -> Result<TranslateConfig, String> {
+        let request: toml::Table = toml::from_str(settings).map_err(|e| e.to_string())?;
+        if let Some(key) = request.keys().find(|k| !REQUEST_KEYS.contains(&k.as_str())) {
+            return Err(format!(
+                "`{key}` is the translator's own setting and cannot be chosen per request \
+                 (per request: {})",
+                REQUEST_KEYS.join(", ")
+            ));
+        }
+        let mut merged = match toml::Value::try_from(self).map_err(|e| e.to_string())? {
+            toml::Value::Table(t) => t,
+            _ => unreachable!("a struct serialises to a table"),
+        };
+        merged.extend(request);
+        let c: TranslateConfig = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string())?;
+        c.check()?;
+        Ok(c)
+    }
+
     /// Reads a TOML table of these keys; unknown keys are errors.
     pub fn from_toml(text: &str) -> Result<TranslateConfig, String> {
         let c: TranslateConfig = toml::from_str(text).map_err(|e| e.to_string())?;

@@ -26,7 +26,7 @@ pub const TRAIN_SEED: u64 = 0x7261_696e; // "rain", as in "train"
 const MAX_CANDIDATES: u64 = 5_000;
 
 /// One demonstration: a task in words with its ground truth.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Demonstration {
     /// u_i, the task text (`[Goal] …\n[Initial State] …`).
     pub text: String,

@@ -29,7 +29,7 @@
 //! - [`judge`]: equivalence up to renaming and the outcome classes against a ground truth;
 //! - [`solve`]: text → plan in one process, behind the [`solve::PlanStage`] seam;
 //! - [`baselines`]: the paper's LLM-P-FD / LLM-P-FF / ISR-LLM translations and domain drift;
-//! - [`facts`]: the seam for completing invariant-determined facts (pending).
+//! - [`facts`]: completing the facts the domain's invariants determine (fewer facts to write).
 
 pub mod backend;
 pub mod baselines;

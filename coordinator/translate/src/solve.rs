@@ -1,9 +1,9 @@
 //! Text to validated plan in one process: translate, embed Z, ground, plan, validate.
 //!
-//! The planning stage sits behind [`PlanStage`], the seam where a cluster client will plug in
-//! (`plahx solve --cluster URL` hands the checked task to the coordinator instead); today's
-//! only implementation is [`LocalPlanner`], the PLAHX population search of `plahx-core`
-//! (`planner::plahx_and_validate`), whose plans have always passed the lifted validator.
+//! The planning stage sits behind [`PlanStage`]: [`LocalPlanner`] is the PLAHX population
+//! search of `plahx-core` in this process (`planner::plahx_and_validate`); the coordinator's
+//! `ClusterPlanner` (`plahx solve --cluster`) submits each checked Z as a plan job to its
+//! workers. The plans of both have passed the lifted validator.
 //! With repair rounds on, planner failures go back to the model like checker errors.
 
 use crate::error::{Failure, OutcomeClass, TranslateError};
@@ -13,7 +13,7 @@ use plahx_core::ground::ground;
 use plahx_core::pddl::LiftedTask;
 use plahx_core::plahx::{PlahxConfig, RunLimits};
 use plahx_core::planner::{plahx_and_validate, PlanReport, Status};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Plans a checked task; every returned plan has passed the validator.
@@ -42,7 +42,7 @@ impl PlanStage for LocalPlanner {
 }
 
 /// Tokens of a solve, as `--json` prints them.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct Tokens {
     /// t(𝒫) of the first round.
     pub prompt: usize,
@@ -53,7 +53,7 @@ pub struct Tokens {
 }
 
 /// Seconds per stage.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct Times {
     /// Translation (all rounds).
     pub translate_s: f64,
@@ -64,7 +64,7 @@ pub struct Times {
 }
 
 /// The result of `plahx solve`.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SolveReport {
     /// `success` or the failure's class.
     pub status: OutcomeClass,

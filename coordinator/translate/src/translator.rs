@@ -160,8 +160,9 @@ pub struct Answer {
 /// Translates tasks with one backend; `Send + Sync`, so a daemon can share it.
 pub struct Translator {
     config: TranslateConfig,
-    llm: Mutex<Box<dyn Llm>>,
-    cache: Option<Mutex<CompletionCache>>,
+    // Shared with the translators `for_request` derives, so one loaded model serves them all.
+    llm: Arc<Mutex<Box<dyn Llm>>>,
+    cache: Option<Arc<Mutex<CompletionCache>>>,
     cancel: Option<Arc<AtomicBool>>,
 }
 
@@ -262,8 +263,8 @@ impl Translator {
         };
         Ok(Translator {
             config,
-            llm: Mutex::new(llm),
-            cache: cache.map(Mutex::new),
+            llm: Arc::new(Mutex::new(llm)),
+            cache: cache.map(|c| Arc::new(Mutex::new(c))),
             cancel: None,
         })
     }
@@ -279,15 +280,34 @@ impl Translator {
                 .cache_path
                 .clone()
                 .unwrap_or_else(CompletionCache::default_path);
-            Some(Mutex::new(CompletionCache::open(&path)?))
+            Some(Arc::new(Mutex::new(CompletionCache::open(&path)?)))
         } else {
             None
         };
         Ok(Translator {
             config,
-            llm: Mutex::new(llm),
+            llm: Arc::new(Mutex::new(llm)),
             cache,
             cancel: None,
+        })
+    }
+
+    /// A translator on this one's backend and cache under a request's settings (TOML of
+    /// [`crate::config::REQUEST_KEYS`]), with `cancel` as its own Ctrl-C flag: a daemon loads
+    /// the model once and serves requests that differ in k, R, grammar or temperature.
+    pub fn for_request(
+        &self,
+        settings: &str,
+        cancel: Arc<AtomicBool>,
+    ) -> Result<Translator, TranslateError> {
+        Ok(Translator {
+            config: self
+                .config
+                .with_request(settings)
+                .map_err(TranslateError::Config)?,
+            llm: self.llm.clone(),
+            cache: self.cache.clone(),
+            cancel: Some(cancel),
         })
     }
 

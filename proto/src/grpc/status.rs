@@ -6,7 +6,8 @@
 use tonic::{Code, Status};
 
 /// The status a failed job's stream ends with: input → `INVALID_ARGUMENT`, resource →
-/// `UNAVAILABLE` (another try, or another cluster, may work), anything else → `INTERNAL`.
+/// `UNAVAILABLE` (another try, or another cluster, may work), cancelled → `CANCELLED`,
+/// anything else → `INTERNAL`.
 ///
 /// ```
 /// use plahx_proto::grpc::{error_class, job_error_status};
@@ -20,6 +21,7 @@ pub fn job_error_status(class: &str, message: &str) -> Status {
     let code = match class {
         "input" => Code::InvalidArgument,
         "resource" => Code::Unavailable,
+        "cancelled" => Code::Cancelled,
         _ => Code::Internal,
     };
     Status::new(code, message)

@@ -372,6 +372,11 @@ pub fn run_spec(spec: &Spec, base: &Path, out: &Path, o: &Options) -> Result<Sum
                 Err(ClusterError::Resource(e)) => {
                     ResultLine::from_error(&job, inst, time_limit, "resource", e)
                 }
+                // Cancelled before it started (Ctrl-C): not a result, the next run does it.
+                Err(ClusterError::Cancelled(e)) => ResultLine {
+                    status: "cancelled".into(),
+                    ..ResultLine::from_error(&job, inst, time_limit, "cancelled", e)
+                },
                 Err(ClusterError::Internal(e)) => {
                     ResultLine::from_error(&job, inst, time_limit, "internal", e)
                 }
