@@ -2,6 +2,7 @@
 //! (`plahx solve --cluster`) to a coordinator and follow it to its result.
 
 use super::daemon::runtime;
+use super::Exit;
 use plahx_core::planner::PlanReport;
 use plahx_proto::grpc::{AttachToken, Token};
 use plahx_proto::v1::{self, job_event::Kind, jobs_client::JobsClient};
@@ -26,6 +27,35 @@ pub enum ClusterError {
     /// Stopped by Ctrl-C before it had a report.
     Cancelled(String),
     Internal(String),
+}
+
+impl ClusterError {
+    /// Prints the error and gives the exit code of its class.
+    pub fn report(self) -> Exit {
+        match self {
+            // A rendered diagnostic (file, line, column) says `error:` itself.
+            ClusterError::Input(e) if e.starts_with("error") => {
+                eprintln!("{e}");
+                Exit::InputError
+            }
+            ClusterError::Input(e) => {
+                eprintln!("error: {e}");
+                Exit::InputError
+            }
+            ClusterError::Resource(e) => {
+                eprintln!("error: cluster: {e}");
+                Exit::Failure
+            }
+            ClusterError::Cancelled(e) => {
+                eprintln!("{e}");
+                Exit::Interrupted
+            }
+            ClusterError::Internal(e) => {
+                eprintln!("internal error: {e}");
+                Exit::Failure
+            }
+        }
+    }
 }
 
 fn classify(class: &str, message: String) -> ClusterError {

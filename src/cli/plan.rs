@@ -471,22 +471,7 @@ fn on_cluster(
             }
             emit_with(a, &result.report, Some(&result.json))
         }
-        Err(super::client::ClusterError::Input(e)) => {
-            eprintln!("{e}");
-            Exit::InputError
-        }
-        Err(super::client::ClusterError::Resource(e)) => {
-            eprintln!("error: cluster: {e}");
-            Exit::Failure
-        }
-        Err(super::client::ClusterError::Cancelled(e)) => {
-            eprintln!("{e}");
-            Exit::Interrupted
-        }
-        Err(super::client::ClusterError::Internal(e)) => {
-            eprintln!("internal error: {e}");
-            Exit::Failure
-        }
+        Err(e) => e.report(),
     }
 }
 

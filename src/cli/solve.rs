@@ -210,25 +210,9 @@ fn on_cluster(
             ..Default::default()
         }),
     };
-    use super::client::ClusterError;
     let mut json = match super::client::solve(url, token, spec, interrupt_flag()) {
         Ok(json) => json,
-        Err(ClusterError::Input(e)) => {
-            eprintln!("error: {e}");
-            return Exit::InputError;
-        }
-        Err(ClusterError::Resource(e)) => {
-            eprintln!("error: cluster: {e}");
-            return Exit::Failure;
-        }
-        Err(ClusterError::Cancelled(e)) => {
-            eprintln!("{e}");
-            return Exit::Interrupted;
-        }
-        Err(ClusterError::Internal(e)) => {
-            eprintln!("internal error: {e}");
-            return Exit::Failure;
-        }
+        Err(e) => return e.report(),
     };
     let report: SolveReport = match serde_json::from_value(json.clone()) {
         Ok(r) => r,

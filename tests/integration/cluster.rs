@@ -180,6 +180,16 @@ impl Drop for TestCluster {
     }
 }
 
+/// How many jobs the journal of the cluster in `dir` took in, and the journal's text.
+pub(crate) fn submitted_jobs(dir: &Path) -> (usize, String) {
+    let journal = std::fs::read_to_string(dir.join("state/jobs.jsonl")).unwrap();
+    let n = journal
+        .lines()
+        .filter(|l| l.contains("\"submitted\""))
+        .count();
+    (n, journal)
+}
+
 /// A task for cluster runs: IPC blocks 7-0 when ../shared is there, else a gripper task
 /// written for the tests (either way one the population works on for many generations).
 fn task(dir: &Path) -> (PathBuf, PathBuf) {
@@ -580,11 +590,7 @@ fn a_restarted_coordinator_does_not_rerun_finished_jobs() {
     let again = c.plahx(&plan_args(&d, &p, &["--json", "--cluster", &c.url]));
     assert_eq!(code(&again), 0, "{}", stderr(&again));
     assert_eq!(json(&again)["plan"], json(&first)["plan"]);
-    let journal = std::fs::read_to_string(c.dir.path().join("state/jobs.jsonl")).unwrap();
-    let submitted = journal
-        .lines()
-        .filter(|l| l.contains("\"submitted\""))
-        .count();
+    let (submitted, journal) = submitted_jobs(c.dir.path());
     assert_eq!(
         submitted, 1,
         "the second submission was answered from the journal:\n{journal}"

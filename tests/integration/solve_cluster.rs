@@ -4,9 +4,10 @@
 //! validate` on the benchmark's *ground-truth* problem, and against the in-process `plahx
 //! solve` of the same text and configuration.
 
-use crate::cluster::TestCluster;
+use crate::cluster::{submitted_jobs, TestCluster};
 use crate::common::{self, code, json, stderr, write};
-use plahx_domains::generate::{candidate, Instance};
+use crate::translate::instance;
+use plahx_domains::generate::Instance;
 use plahx_domains::Domain;
 use serde_json::Value;
 use std::path::Path;
@@ -15,13 +16,6 @@ const EXIT_INPUT_ERROR: i32 = 2;
 
 /// Enough islands for both workers; the seed makes the run repeatable.
 const CONFIG: &str = "population = 16\nislands = 4\nmigrate_every = 2\nseed = 3\n";
-
-/// The first accepted benchmark instance of `domain` (seed 0).
-fn instance(domain: Domain) -> Instance {
-    (0..200)
-        .find_map(|k| candidate(domain, 0, k).expect("the generator is consistent"))
-        .expect("an instance among the first 200 candidates")
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -60,18 +54,21 @@ fn solve_on_the_cluster_translates_there_and_plans_on_both_workers() {
     let task = write(dir, "task.txt", &inst.task.file_text());
     let config = write(dir, "plahx.toml", CONFIG);
 
-    let o = c.plahx(&[
-        "solve",
-        "--domain",
-        "blocks",
-        "--json",
-        "--config",
-        s(&config),
-        "--task-file",
-        s(&task),
-        "--cluster",
-        &c.url,
-    ]);
+    let solve_there = || {
+        c.plahx(&[
+            "solve",
+            "--domain",
+            "blocks",
+            "--json",
+            "--config",
+            s(&config),
+            "--task-file",
+            s(&task),
+            "--cluster",
+            &c.url,
+        ])
+    };
+    let o = solve_there();
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let cluster = json(&o);
     assert_eq!(cluster["status"], "success", "{cluster}");
@@ -99,25 +96,10 @@ fn solve_on_the_cluster_translates_there_and_plans_on_both_workers() {
     assert_eq!(cluster["plan"], local["plan"]);
 
     // Asked again, the coordinator plans nothing new: the journal has the Z's plan.
-    let again = c.plahx(&[
-        "solve",
-        "--domain",
-        "blocks",
-        "--json",
-        "--config",
-        s(&config),
-        "--task-file",
-        s(&task),
-        "--cluster",
-        &c.url,
-    ]);
+    let again = solve_there();
     assert_eq!(code(&again), 0, "{}", stderr(&again));
     assert_eq!(json(&again)["plan"], cluster["plan"]);
-    let journal = std::fs::read_to_string(dir.join("state/jobs.jsonl")).unwrap();
-    let submitted = journal
-        .lines()
-        .filter(|l| l.contains("\"submitted\""))
-        .count();
+    let (submitted, journal) = submitted_jobs(dir);
     assert_eq!(
         submitted, 1,
         "the second solve reused the journaled plan:\n{journal}"

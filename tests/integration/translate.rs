@@ -20,7 +20,7 @@ const EXIT_TRANSLATION_FAILED: i32 = 3;
 const EXIT_INPUT_ERROR: i32 = 2;
 
 /// The first accepted benchmark instance of `domain` (seed 0).
-fn instance(domain: Domain) -> Instance {
+pub(crate) fn instance(domain: Domain) -> Instance {
     (0..200)
         .find_map(|k| candidate(domain, 0, k).expect("the generator is consistent"))
         .expect("an instance among the first 200 candidates")
