@@ -60,7 +60,8 @@ Exit codes:
    21    expansion limit reached
    22    memory limit reached
    23    time limit reached
-  130    interrupted (Ctrl-C)";
+  130    interrupted (Ctrl-C)
+  141    standard output closed before everything was written (`| head`)";
 
 #[derive(Parser, Debug)]
 #[command(

@@ -573,3 +573,18 @@ fn bench_compare_explains_missing_benchmarks_and_planner() {
         assert!(help.contains(flag), "bench compare --help lacks {flag}");
     }
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_plahx_quietly() {
+    // `plahx plan --json | head -c 0`: the read end is closed before plahx writes.
+    let mut child = common::plahx()
+        .args(["plan", "--example", "blocksworld", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("plahx starts");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("plahx ends");
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+    assert_eq!(code(&out), 141, "SIGPIPE's status: {}", stderr(&out));
+}
