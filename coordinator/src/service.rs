@@ -370,9 +370,7 @@ impl Jobs for JobsService {
                 }
             };
             shared.solves.end(&id);
-            let mut ended = result_event(&id, &outcome);
-            ended.seconds = shared.started.elapsed().as_secs_f64();
-            let _ = shared.events.send(ended);
+            shared.announce_end(&id, &outcome);
             let _ = tx.send(final_event(&id, &outcome));
         });
         Ok(Response::new(Box::pin(UnboundedReceiverStream::new(rx))))

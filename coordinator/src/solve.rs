@@ -107,14 +107,7 @@ pub struct SolveInput {
 /// Reads a request; `Err` names the field at fault (the client gets INVALID_ARGUMENT).
 pub fn read_request(spec: v1::SolveSpec) -> Result<SolveInput, String> {
     let domain = if spec.domain_pddl.is_empty() {
-        let name = match spec.domain.as_str() {
-            "blocksworld" => "blocks",
-            other => other,
-        };
-        let builtin = name
-            .parse::<plahx_domains::Domain>()
-            .map_err(|_| format!("domain `{}` is not one of blocks, hanoi, grippers, rearrangement: send the domain file's text in `domain_pddl`", spec.domain))?;
-        TargetDomain::builtin(builtin)
+        TargetDomain::benchmark(&spec.domain).ok_or_else(|| format!("domain `{}` is not one of blocks, hanoi, grippers, rearrangement: send the domain file's text in `domain_pddl`", spec.domain))?
     } else {
         let name = if spec.domain.is_empty() {
             "domain.pddl"

@@ -197,10 +197,7 @@ impl Shared {
             }
         }
         self.finished.fetch_add(1, Ordering::Relaxed);
-        // Watchers (gRPC `Watch`, zenoh) see the end of the job too.
-        let mut ended = crate::service::result_event(id, &outcome);
-        ended.seconds = self.started.elapsed().as_secs_f64();
-        let _ = self.events.send(ended);
+        self.announce_end(id, &outcome);
         if let Some(slot) = slot {
             let _ = slot.outcome.send(Some(outcome));
         }
@@ -241,6 +238,13 @@ impl Shared {
         if let Some(slot) = lock(&self.jobs).remove(id) {
             let _ = slot.outcome.send(Some(outcome));
         }
+    }
+
+    /// Watchers (gRPC `Watch`, zenoh) see the end of a job or solve.
+    pub fn announce_end(&self, id: &str, outcome: &crate::journal::JobOutcome) {
+        let mut ended = crate::service::result_event(id, outcome);
+        ended.seconds = self.started.elapsed().as_secs_f64();
+        let _ = self.events.send(ended);
     }
 
     /// Asks a running job to stop; false if there is no such job.

@@ -304,21 +304,6 @@ fn remove_shared_memory(prefix: &str) {
     }
 }
 
-/// The `plahx solve` flags that choose and run the model, with whether each takes a value:
-/// on the cluster they belong to the coordinator, which translates.
-const MODEL_FLAGS: [(&str, bool); 10] = [
-    ("--llm", true),
-    ("--model-path", true),
-    ("--llm-url", true),
-    ("--model", true),
-    ("--api-key-env", true),
-    ("--llm-timeout", true),
-    ("--context", true),
-    ("--llm-threads", true),
-    ("--no-cache", false),
-    ("--no-prefix-reuse", false),
-];
-
 /// Splits a `solve …` command into its own arguments and the model flags the coordinator
 /// takes (`--flag value` and `--flag=value` both); arguments after a bare `--` are the
 /// task's words and stay.
@@ -336,7 +321,7 @@ fn split_model_flags(command: &[String]) -> (Vec<String>, Vec<String>) {
             break;
         }
         let name = arg.split('=').next().unwrap_or(arg);
-        match MODEL_FLAGS.iter().find(|(f, _)| *f == name) {
+        match super::llm::MODEL_FLAGS.iter().find(|(f, _)| *f == name) {
             Some((_, takes_value)) => {
                 model.push(arg.clone());
                 if *takes_value && !arg.contains('=') {

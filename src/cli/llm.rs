@@ -4,7 +4,7 @@
 
 use clap::Args;
 use plahx_translate::{BackendKind, TranslateConfig};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Language-model flags. A flag overrides the config file, which overrides the defaults.
 #[derive(Args, Debug, Default, Clone)]
@@ -102,17 +102,56 @@ pub fn split_config(text: &str) -> Result<(String, String), String> {
     ))
 }
 
+/// The translation keys of the config file `path`, as TOML.
+pub fn translate_section(path: &Path) -> Result<String, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let (_, t) = split_config(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(t)
+}
+
+/// The flags that choose or run the model, each with whether it takes a value. With
+/// `solve --cluster` they are the coordinator's (`plahx cluster -- solve` moves them there).
+pub const MODEL_FLAGS: [(&str, bool); 10] = [
+    ("--llm", true),
+    ("--model-path", true),
+    ("--llm-url", true),
+    ("--model", true),
+    ("--api-key-env", true),
+    ("--llm-timeout", true),
+    ("--context", true),
+    ("--llm-threads", true),
+    ("--no-cache", false),
+    ("--no-prefix-reuse", false),
+];
+
 impl LlmFlags {
+    /// The [`MODEL_FLAGS`] given on this command line.
+    pub fn model_flags_given(&self) -> Vec<&'static str> {
+        let given = [
+            self.llm.is_some(),
+            self.model_path.is_some(),
+            self.llm_url.is_some(),
+            self.model.is_some(),
+            self.api_key_env.is_some(),
+            self.llm_timeout.is_some(),
+            self.context.is_some(),
+            self.llm_threads.is_some(),
+            self.no_cache,
+            self.no_prefix_reuse,
+        ];
+        MODEL_FLAGS
+            .iter()
+            .zip(given)
+            .filter_map(|(&(flag, _), g)| g.then_some(flag))
+            .collect()
+    }
+
     /// The translation config: `file` (its translation keys), then these flags.
     pub fn config(&self, file: Option<&PathBuf>) -> Result<TranslateConfig, String> {
         let mut c = match file {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-                let (_, t) = split_config(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-                toml::from_str::<TranslateConfig>(&t)
-                    .map_err(|e| format!("{}: {e}", path.display()))?
-            }
+            Some(path) => toml::from_str::<TranslateConfig>(&translate_section(path)?)
+                .map_err(|e| format!("{}: {e}", path.display()))?,
             None => TranslateConfig::default(),
         };
         if let Some(v) = self.llm {

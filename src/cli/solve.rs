@@ -169,7 +169,7 @@ fn on_cluster(
         Ok(t) => t,
         Err(e) => return e,
     };
-    let settings = match request_settings(&a.llm, a.plahx.config.as_ref()) {
+    let (settings, defaults) = match request_settings(&a.llm, a.plahx.config.as_ref()) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
@@ -178,22 +178,19 @@ fn on_cluster(
     };
     let demos_json = match &a.task.examples {
         Some(dir) => {
-            let k = TranslateConfig::default()
-                .with_request(&settings)
-                .map_or(TranslateConfig::default().shots, |c| c.shots);
-            match plahx_translate::demos::from_dir(dir, k, &Default::default()) {
+            // The coordinator's k may differ: it takes the first k of these.
+            match plahx_translate::demos::from_dir(dir, defaults.shots, &Default::default()) {
                 Ok(d) => serde_json::to_string(&d).expect("demonstrations serialise"),
                 Err(e) => return error_exit(&e),
             }
         }
         None => String::new(),
     };
-    // A benchmark domain travels by name, a domain file as its text.
+    // A benchmark domain (by name, or a file with its very text) travels by name, any other
+    // domain file as its text.
     let (domain_spec, domain_pddl) = match domain.builtin {
-        Some(d) if !std::path::Path::new(&a.task.domain).is_file() => {
-            (d.name().to_string(), String::new())
-        }
-        _ => (a.task.domain.clone(), domain.pddl.clone()),
+        Some(d) => (d.name().to_string(), String::new()),
+        None => (a.task.domain.clone(), domain.pddl.clone()),
     };
     let spec = plahx_proto::v1::SolveSpec {
         domain: domain_spec,
@@ -259,30 +256,14 @@ fn revalidate(domain: &TargetDomain, r: &SolveReport) -> Result<(), String> {
     Ok(())
 }
 
-/// The flags that choose or run the model: with --cluster they are the coordinator's.
-fn backend_flags(llm: &LlmFlags) -> Vec<&'static str> {
-    let set = [
-        ("--llm", llm.llm.is_some()),
-        ("--model-path", llm.model_path.is_some()),
-        ("--llm-url", llm.llm_url.is_some()),
-        ("--model", llm.model.is_some()),
-        ("--api-key-env", llm.api_key_env.is_some()),
-        ("--llm-timeout", llm.llm_timeout.is_some()),
-        ("--context", llm.context.is_some()),
-        ("--llm-threads", llm.llm_threads.is_some()),
-        ("--no-cache", llm.no_cache),
-        ("--no-prefix-reuse", llm.no_prefix_reuse),
-    ];
-    set.into_iter()
-        .filter(|(_, on)| *on)
-        .map(|(f, _)| f)
-        .collect()
-}
-
-/// The per-request translation settings of `solve --cluster` as TOML: the config file's
-/// translation keys, then the flags; a backend setting in either is refused by name.
-pub fn request_settings(llm: &LlmFlags, config_file: Option<&PathBuf>) -> Result<String, String> {
-    if let Some(flag) = backend_flags(llm).first() {
+/// The per-request translation settings of `solve --cluster` as TOML (the config file's
+/// translation keys, then the flags; a model setting in either is refused by name), and the
+/// config they make of the defaults.
+pub fn request_settings(
+    llm: &LlmFlags,
+    config_file: Option<&PathBuf>,
+) -> Result<(String, TranslateConfig), String> {
+    if let Some(flag) = llm.model_flags_given().first() {
         return Err(format!(
             "{flag} chooses the model, which with --cluster is the coordinator's: give it to \
              `plahx coordinator` (or to `plahx cluster … -- solve`, which passes it on)"
@@ -290,11 +271,8 @@ pub fn request_settings(llm: &LlmFlags, config_file: Option<&PathBuf>) -> Result
     }
     let mut table = toml::Table::new();
     if let Some(path) = config_file {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let (_, translate) =
-            super::llm::split_config(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        table = toml::from_str(&translate).map_err(|e| format!("{}: {e}", path.display()))?;
+        table = toml::from_str(&super::llm::translate_section(path)?)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         if let Some(key) = table
             .keys()
             .find(|k| !plahx_translate::config::REQUEST_KEYS.contains(&k.as_str()))
@@ -327,8 +305,8 @@ pub fn request_settings(llm: &LlmFlags, config_file: Option<&PathBuf>) -> Result
         set("complete_facts", toml::Value::Boolean(true));
     }
     let text = toml::to_string(&table).map_err(|e| e.to_string())?;
-    TranslateConfig::default().with_request(&text)?;
-    Ok(text)
+    let config = TranslateConfig::default().with_request(&text)?;
+    Ok((text, config))
 }
 
 fn emit(a: &SolveArgs, r: &SolveReport) -> Exit {

@@ -6,10 +6,8 @@
 
 use crate::cluster::{submitted_jobs, TestCluster};
 use crate::common::{self, code, json, stderr, write};
-use crate::translate::instance;
-use plahx_domains::generate::Instance;
+use crate::translate::{instance, valid_on_ground_truth};
 use plahx_domains::Domain;
-use serde_json::Value;
 use std::path::Path;
 
 const EXIT_INPUT_ERROR: i32 = 2;
@@ -19,30 +17,6 @@ const CONFIG: &str = "population = 16\nislands = 4\nmigrate_every = 2\nseed = 3\
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-/// Checks `report`'s plan with `plahx validate` on the ground-truth problem of `inst`.
-fn valid_on_ground_truth(d: Domain, inst: &Instance, report: &Value, dir: &Path) {
-    let plan: Vec<&str> = report["plan"]
-        .as_array()
-        .expect("plan")
-        .iter()
-        .map(|a| a.as_str().expect("action string"))
-        .collect();
-    assert!(!plan.is_empty(), "{report}");
-    let domain = write(dir, "truth-domain.pddl", d.pddl());
-    let problem = write(dir, "truth-problem.pddl", &inst.problem);
-    let plan_file = write(dir, "cluster.plan", &plan.join("\n"));
-    let v = common::run(&[
-        "validate",
-        "-d",
-        s(&domain),
-        "-p",
-        s(&problem),
-        "--plan",
-        s(&plan_file),
-    ]);
-    assert_eq!(code(&v), 0, "ground truth rejects the plan: {}", stderr(&v));
 }
 
 #[test]

@@ -54,6 +54,41 @@ fn model_turn() -> std::sync::MutexGuard<'static, ()> {
     TURN.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// Checks `report`'s plan with `plahx validate` on the ground-truth problem of `inst`.
+pub(crate) fn valid_on_ground_truth(
+    d: Domain,
+    inst: &Instance,
+    report: &serde_json::Value,
+    dir: &Path,
+) {
+    let plan: Vec<&str> = report["plan"]
+        .as_array()
+        .expect("plan")
+        .iter()
+        .map(|a| a.as_str().expect("action string"))
+        .collect();
+    assert!(!plan.is_empty(), "{d}: {report}");
+    let domain = common::write(dir, &format!("{d}-domain.pddl"), d.pddl());
+    let problem = common::write(dir, &format!("{d}-problem.pddl"), &inst.problem);
+    let plan_file = common::write(dir, &format!("{d}.plan"), &plan.join("\n"));
+    let v = common::plahx()
+        .arg("validate")
+        .arg("-d")
+        .arg(&domain)
+        .arg("-p")
+        .arg(&problem)
+        .arg("--plan")
+        .arg(&plan_file)
+        .output()
+        .unwrap();
+    assert_eq!(
+        code(&v),
+        0,
+        "{d}: ground truth rejects the plan: {}",
+        stderr(&v)
+    );
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -120,25 +155,7 @@ fn oracle_translates_and_solves_every_paper_domain_with_a_validated_plan() {
             "{d}: solve prints the Z translate printed"
         );
 
-        let domain = common::write(tmp.path(), &format!("{d}-domain.pddl"), d.pddl());
-        let problem = common::write(tmp.path(), &format!("{d}-problem.pddl"), &inst.problem);
-        let plan_file = common::write(tmp.path(), &format!("{d}.plan"), &plan.join("\n"));
-        let v = common::plahx()
-            .arg("validate")
-            .arg("-d")
-            .arg(&domain)
-            .arg("-p")
-            .arg(&problem)
-            .arg("--plan")
-            .arg(&plan_file)
-            .output()
-            .unwrap();
-        assert_eq!(
-            code(&v),
-            0,
-            "{d}: ground truth rejects the plan: {}",
-            stderr(&v)
-        );
+        valid_on_ground_truth(d, &inst, &r, tmp.path());
     }
 }
 

@@ -57,6 +57,21 @@ impl TargetDomain {
         })
     }
 
+    /// The benchmark domain `name` (`blocksworld` names Blocks too), if it is one.
+    ///
+    /// ```
+    /// use plahx_translate::TargetDomain;
+    /// assert_eq!(TargetDomain::benchmark("Blocksworld").unwrap().name, "blocks");
+    /// assert!(TargetDomain::benchmark("domain.pddl").is_none());
+    /// ```
+    pub fn benchmark(name: &str) -> Option<TargetDomain> {
+        let alias = match name.trim().to_ascii_lowercase().as_str() {
+            "blocksworld" | "blocks-world" | "blocks_world" => "blocks".to_string(),
+            _ => name.to_string(),
+        };
+        alias.parse::<Domain>().ok().map(Self::builtin)
+    }
+
     /// `blocks|hanoi|grippers|rearrangement` (`blocksworld` names Blocks too) or a path to
     /// a domain file.
     ///
@@ -66,14 +81,10 @@ impl TargetDomain {
     /// assert!(TargetDomain::resolve("sokoban").is_err());
     /// ```
     pub fn resolve(spec: &str) -> Result<TargetDomain, TranslateError> {
-        let alias = match spec.trim().to_ascii_lowercase().as_str() {
-            "blocksworld" | "blocks-world" | "blocks_world" => "blocks".to_string(),
-            _ => spec.to_string(),
-        };
-        match alias.parse::<Domain>() {
-            Ok(d) => Ok(Self::builtin(d)),
-            Err(_) if Path::new(spec).is_file() => Self::from_file(Path::new(spec)),
-            Err(_) => Err(TranslateError::Config(format!(
+        match Self::benchmark(spec) {
+            Some(d) => Ok(d),
+            None if Path::new(spec).is_file() => Self::from_file(Path::new(spec)),
+            None => Err(TranslateError::Config(format!(
                 "--domain `{spec}` is neither blocks, hanoi, grippers, rearrangement nor a PDDL file"
             ))),
         }
