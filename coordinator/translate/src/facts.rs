@@ -144,6 +144,39 @@ mod tests {
         assert!(shortened > 0, "no task had a determined fact");
     }
 
+    /// Grippers' hand is settled only through the place of each item (a room, the hand, or in
+    /// front of a door), an invariant with a three-place part; a door nothing blocks through
+    /// `(blocking * ?d *) | (unblocked ?d)`.
+    #[test]
+    fn grippers_may_leave_out_the_empty_hand() {
+        let d = Domain::Grippers;
+        let fc = FactCompletion::new(d.model());
+        let mut shortened = 0;
+        for k in 0..20 {
+            let Some(inst) = candidate(d, 7, k).unwrap() else {
+                continue;
+            };
+            let z = inst.abstraction.to_string();
+            let task = abstraction::check(d.model(), &SourceFile::new("z", &z))
+                .unwrap()
+                .0;
+            let names =
+                |t: &LiftedTask| -> Vec<String> { t.init.iter().map(|a| t.atom_name(a)).collect() };
+            if !names(&task).contains(&"(handempty)".to_string()) {
+                continue;
+            }
+            let short = fc.omit(&task);
+            let kept = names(&short);
+            assert!(!kept.contains(&"(handempty)".to_string()), "#{k}: {z}");
+            assert!(
+                !kept.iter().any(|a| a.starts_with("(unblocked ")),
+                "#{k}: {z}"
+            );
+            shortened += 1;
+        }
+        assert!(shortened > 0, "no generated task starts with an empty hand");
+    }
+
     /// A complete state gains nothing.
     #[test]
     fn a_complete_state_gains_nothing() {

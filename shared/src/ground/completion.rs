@@ -68,12 +68,21 @@ pub fn open_instances(
     invariants: &[Invariant],
     state: &[GroundAtom],
 ) -> Vec<OpenInstance> {
-    // (invariant, parameters) → the true atom occupying that instance.
-    let mut occupied: FxHashMap<(usize, Vec<ObjectId>), &GroundAtom> = FxHashMap::default();
+    // (invariant, parameters) → the true atom occupying that instance, or `None` when two
+    // are true: the invariant then does not hold there (its instance in s_I is no mutex
+    // group either) and says nothing about the other atoms.
+    let mut occupied: FxHashMap<(usize, Vec<ObjectId>), Option<&GroundAtom>> = FxHashMap::default();
     for atom in state {
         for (i, inv) in invariants.iter().enumerate() {
             if let Some(part) = inv.part(atom.predicate) {
-                occupied.insert((i, part.instance(&atom.args, inv.params)), atom);
+                occupied
+                    .entry((i, part.instance(&atom.args, inv.params)))
+                    .and_modify(|held| {
+                        if *held != Some(atom) {
+                            *held = None;
+                        }
+                    })
+                    .or_insert(Some(atom));
             }
         }
     }
@@ -82,7 +91,7 @@ pub fn open_instances(
             inv.part(atom.predicate).is_some_and(|part| {
                 occupied
                     .get(&(i, part.instance(&atom.args, inv.params)))
-                    .is_some_and(|&held| held != atom)
+                    .is_some_and(|held| held.is_some_and(|held| held != atom))
             })
         })
     };
@@ -166,22 +175,24 @@ fn instance_atoms(task: &LiftedTask, inv: &Invariant, params: &[ObjectId]) -> Ve
         let Some(fixed) = fixed else {
             continue;
         };
-        match part.args.iter().position(Option::is_none) {
-            None => out.push(GroundAtom {
-                predicate: part.predicate,
-                args: fixed,
-            }),
-            Some(counted) => {
-                for o in task.candidates(position_types(task, part.predicate, counted)) {
-                    let mut args = fixed.clone();
-                    args[counted] = o;
-                    out.push(GroundAtom {
-                        predicate: part.predicate,
-                        args,
-                    });
-                }
-            }
+        let mut atoms = vec![fixed];
+        for counted in part.counted() {
+            let objects = task.candidates(position_types(task, part.predicate, counted));
+            atoms = atoms
+                .into_iter()
+                .flat_map(|args| {
+                    objects.iter().map(move |&o| {
+                        let mut args = args.clone();
+                        args[counted] = o;
+                        args
+                    })
+                })
+                .collect();
         }
+        out.extend(atoms.into_iter().map(|args| GroundAtom {
+            predicate: part.predicate,
+            args,
+        }));
     }
     out
 }

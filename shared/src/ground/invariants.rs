@@ -7,12 +7,21 @@
 //! (below).
 //!
 //! An [`Invariant`] has `k` parameters and a set of [`InvariantPart`]s, one per predicate. A
-//! part places each invariant parameter at one argument position of its predicate; the one
-//! remaining position, if any, is *counted*. For every assignment θ of objects to the
-//! parameters, the *instance* is the set of ground atoms of all parts whose parameter
-//! positions hold θ (the counted position ranging over every object). The claim: no reachable
-//! state has two true atoms in one instance. Example (blocks): `{(holding *), (handempty)}`
-//! with `k = 0` says the hand holds at most one block and then is not empty.
+//! part places each invariant parameter at one argument position of its predicate; the
+//! remaining positions, at most [`MAX_COUNTED`] of them, are *counted*. For every assignment θ
+//! of objects to the parameters, the *instance* is the set of ground atoms of all parts whose
+//! parameter positions hold θ (the counted positions ranging over every object). The claim: no
+//! reachable state has two true atoms in one instance. Example (blocks): `{(holding *),
+//! (handempty)}` with `k = 0` says the hand holds at most one block and then is not empty.
+//!
+//! Fast Downward's translator allows one counted position per part. Two are needed where an
+//! object's place has a three-place form: in Grippers an item lies in a room, `(at ?o *)`, is
+//! held, `(holding ?o)`, or stands in front of a door of a room, `(blocking ?o * *)`. Nothing in
+//! the balance check below depends on how many positions are counted; the limit only keeps the
+//! candidates few. An invariant without parameters keeps FD's one: with two, its one instance
+//! spans every atom of a binary predicate (blocks: `(on * *) | (ontable *) | (holding *)`, whose
+//! count never rises), which real states hold many of, so the initial state discards it, and
+//! completing a partial state ([`super::completion`]) would read it as a mutex that is not.
 //!
 //! Synthesis is guess-and-check. The first guesses are one predicate each, with no or one
 //! counted position. A guess is *balanced* when no action can raise an instance's count:
@@ -41,8 +50,8 @@ use std::collections::VecDeque;
 #[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct InvariantPart {
     pub predicate: PredicateId,
-    /// Per argument position: the invariant parameter it holds, or `None` at the (at most one)
-    /// counted position.
+    /// Per argument position: the invariant parameter it holds, or `None` at a counted
+    /// position (at most [`MAX_COUNTED`] of them).
     pub args: Vec<Option<u32>>,
 }
 
@@ -62,8 +71,12 @@ impl InvariantPart {
             .collect()
     }
 
-    fn counted(&self) -> Option<usize> {
-        self.args.iter().position(Option::is_none)
+    /// The counted positions, in order.
+    pub fn counted(&self) -> impl Iterator<Item = usize> + '_ {
+        self.args
+            .iter()
+            .enumerate()
+            .filter_map(|(pos, a)| a.is_none().then_some(pos))
     }
 }
 
@@ -87,7 +100,7 @@ impl Invariant {
         self.parts.iter().find(|p| p.predicate == predicate)
     }
 
-    /// `(on * ?0) | (holding ?0) | (clear ?0)`: parameters as `?j`, the counted position `*`.
+    /// `(on * ?0) | (holding ?0) | (clear ?0)`: parameters as `?j`, counted positions `*`.
     pub fn describe(&self, domain: &DomainModel) -> String {
         let parts: Vec<String> = self
             .parts
@@ -132,7 +145,7 @@ impl Invariant {
     /// A single part with no counted position is one atom per instance: trivially true, and
     /// useless as a mutex.
     fn is_trivial(&self) -> bool {
-        self.parts.len() == 1 && self.parts[0].counted().is_none()
+        self.parts.len() == 1 && self.parts[0].counted().next().is_none()
     }
 }
 
@@ -146,6 +159,9 @@ pub struct Synthesis {
     /// The candidate limit stopped the search: more invariants may exist.
     pub limit_reached: bool,
 }
+
+/// Counted positions a part may have (see the module header).
+pub const MAX_COUNTED: usize = 2;
 
 /// Candidates checked by [`synthesize`] before it stops (Fast Downward's default is 100 000
 /// with a time limit; a count keeps the result independent of machine load).
@@ -479,8 +495,9 @@ fn refinements(inv: &Invariant, s: &Normalized, add: usize) -> Vec<Invariant> {
         if inv.part(d.predicate).is_some() || !s.pre.contains(d) {
             continue;
         }
-        let free = d.args.len() as i64 - inv.params as i64;
-        if !(0..=1).contains(&free) {
+        let params = inv.params as usize;
+        let max_counted = if params == 0 { 1 } else { MAX_COUNTED };
+        if d.args.len() < params || d.args.len() - params > max_counted {
             continue;
         }
         let mut args = vec![None; d.args.len()];

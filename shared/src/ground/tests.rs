@@ -4,7 +4,7 @@
 //! optimal plan length is unchanged.
 
 use super::*;
-use crate::pddl::{parse_task, SourceFile};
+use crate::pddl::{parse_task, GroundAtom, SourceFile};
 use std::collections::{HashMap, HashSet, VecDeque};
 
 /// Blocks world, 4 operators, written for these tests.
@@ -87,6 +87,26 @@ const HAND: &str = "(define (domain hand) (:requirements :strips)
 const HAND2: &str = "(define (problem h2) (:domain hand) (:objects a b)
   (:init (empty) (lies a) (lies b) (whole a) (whole b))
   (:goal (and (gone a) (left b))))";
+
+/// Grippers' item places: a room, the hand, or in front of a door of a room (three places).
+const DOORWAY: &str = "(define (domain doorway) (:requirements :strips :typing)
+  (:types room door item)
+  (:predicates (at ?o - item ?r - room) (blocking ?o - item ?d - door ?r - room)
+               (unblocked ?d - door) (holding ?o - item) (handempty))
+  (:action pick-up :parameters (?o - item ?r - room)
+    :precondition (and (at ?o ?r) (handempty))
+    :effect (and (holding ?o) (not (at ?o ?r)) (not (handempty))))
+  (:action pick-up-blocker :parameters (?o - item ?d - door ?r - room)
+    :precondition (and (blocking ?o ?d ?r) (handempty))
+    :effect (and (holding ?o) (unblocked ?d) (not (blocking ?o ?d ?r)) (not (handempty))))
+  (:action drop :parameters (?o - item ?r - room)
+    :precondition (holding ?o)
+    :effect (and (at ?o ?r) (handempty) (not (holding ?o)))))";
+
+const DOORWAY2: &str = "(define (problem w2) (:domain doorway)
+  (:objects r1 r2 - room d - door ball box - item)
+  (:init (handempty) (at ball r1) (blocking box d r2))
+  (:goal (and (at box r1) (at ball r2))))";
 
 /// Typed logistics: a truck moves only between places of its city.
 const LOGISTICS: &str = "(define (domain logistics) (:requirements :strips :typing)
@@ -343,6 +363,26 @@ fn blocks_groups_are_the_textbook_ones() {
 }
 
 #[test]
+fn an_item_in_three_kinds_of_place_is_one_invariant() {
+    let (_, pruned) = check_sound(DOORWAY, DOORWAY2);
+    let task = lifted(DOORWAY, DOORWAY2);
+    let place = pruned
+        .invariants
+        .iter()
+        .find(|i| i.describe(&task.domain) == "(at ?0 *) | (blocking ?0 * *) | (holding ?0)")
+        .expect("the item's place");
+    assert!(place.count_preserving);
+    let groups = pruned.mutex_groups.named(&pruned);
+    let box_place = groups
+        .iter()
+        .find(|(_, v)| v.contains(&"(blocking box d r2)".to_string()))
+        .expect("the box's place group");
+    assert_eq!(box_place.0, GroupKind::ExactlyOne);
+    assert!(box_place.1.contains(&"(holding box)".to_string()));
+    assert!(box_place.1.contains(&"(at box r1)".to_string()));
+}
+
+#[test]
 fn hanoi_loses_moves_of_a_disc_standing_on_itself() {
     let (full, pruned) = check_sound(HANOI, HANOI3);
     for to in ["p1", "p2", "p3", "d2", "d3"] {
@@ -478,4 +518,32 @@ fn grounding_is_deterministic() {
         serde_json::to_string(&t).unwrap()
     };
     assert_eq!(timeless(), timeless());
+}
+
+/// Completion reads an instance with one true atom as a mutex, and one with two as nothing:
+/// the invariant does not hold there.
+#[test]
+fn completion_ignores_an_instance_the_state_breaks() {
+    let task = lifted(BLOCKS, BLOCKS3);
+    let invariants =
+        invariants::synthesize(&task.domain, invariants::DEFAULT_CANDIDATE_LIMIT).invariants;
+    let atom = |predicate: &str, args: &[&str]| GroundAtom {
+        predicate: task.domain.predicate_id(predicate).unwrap(),
+        args: args.iter().map(|o| task.object_id(o).unwrap()).collect(),
+    };
+    let hand_settled = |state: &[GroundAtom]| {
+        completion::open_instances(&task, &invariants, state)
+            .iter()
+            .any(|o| o.candidates == [atom("handempty", &[])])
+    };
+    let placed = [
+        atom("on", &["a", "b"]),
+        atom("ontable", &["b"]),
+        atom("ontable", &["c"]),
+    ];
+    assert!(hand_settled(&placed));
+    // a in two places: its place says nothing, so the hand may hold a.
+    let mut broken = placed.to_vec();
+    broken.push(atom("ontable", &["a"]));
+    assert!(!hand_settled(&broken));
 }
