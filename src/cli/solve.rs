@@ -27,7 +27,7 @@ pub struct SolveArgs {
     /// Planner time limit in seconds.
     #[arg(long, value_name = "S")]
     pub time_limit: Option<f64>,
-    /// Print one JSON object: plan, status, z, tokens, times, error_class, translation.
+    /// Print one JSON object: plan, status, z, tokens, times, error_class, warnings, translation.
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
@@ -337,6 +337,9 @@ fn emit_with(a: &SolveArgs, r: &SolveReport, json: Option<&serde_json::Value>) -
             "solved: plan of length {} (validated against the translated task)",
             r.plan.len()
         );
+        for w in &r.warnings {
+            eprintln!("warning: {w}");
+        }
     } else if let Some(e) = &r.error {
         eprintln!("{e}");
         if let Some(d) = &e.diagnostic {

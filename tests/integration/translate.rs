@@ -192,6 +192,48 @@ fn solve_prints_a_plain_plan_and_translate_prints_z_without_json() {
     assert!(stderr(&o).contains("checked"), "{}", stderr(&o));
 }
 
+/// A goal that already holds gives an empty plan, which stands, with a warning in both forms
+/// of the report; a plan with steps has none.
+#[test]
+fn solve_warns_when_the_goal_already_holds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let tower = |b2_at: &str| {
+        format!(
+            "[Goal] Build a tower of the 2 violet blocks with b1 at the bottom.\n[Initial State] \
+             I have 2 violet blocks (b1, b2). Block b1 is on the table. Block b2 is on {b2_at}. \
+             The arm is empty."
+        )
+    };
+    let solve = |text: &str, json_flag: bool| {
+        let mut c = plahx_in(tmp.path());
+        c.args(["solve", "--domain", "blocks", "--llm", "oracle", text]);
+        if json_flag {
+            c.arg("--json");
+        }
+        c.output().unwrap()
+    };
+    let built = tower("block b1");
+    let o = solve(&built, false);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: the goal already holds"),
+        "{}",
+        stderr(&o)
+    );
+    let o = solve(&built, true);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let r = json(&o);
+    assert_eq!(r["status"], "success");
+    assert_eq!(r["plan"].as_array().map(Vec::len), Some(0));
+    assert_eq!(r["warnings"].as_array().map(Vec::len), Some(1), "{r}");
+
+    let o = solve(&tower("the table"), true);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let r = json(&o);
+    assert!(!r["plan"].as_array().unwrap().is_empty());
+    assert_eq!(r["warnings"], serde_json::json!([]));
+}
+
 #[test]
 fn empty_and_absurd_task_texts_get_a_clear_error() {
     let tmp = tempfile::tempdir().unwrap();

@@ -86,6 +86,32 @@ pub struct SolveReport {
     pub translation: Translation,
     /// The planner's report, when it ran.
     pub planner: Option<PlanReport>,
+    /// Cautions about a result that stands, in words (see [`warnings`]).
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+/// What a user should look at twice in a successful solve: an empty plan means the goal already
+/// holds in Z's initial state, which a task that asks for a change gets only from a translation
+/// that wrote goal facts into the initial state.
+///
+/// ```
+/// use plahx_translate::solve::warnings;
+/// use plahx_translate::OutcomeClass;
+/// assert_eq!(warnings(OutcomeClass::Success, &[]).len(), 1);
+/// assert!(warnings(OutcomeClass::Success, &["(pick-up b1)".to_string()]).is_empty());
+/// assert!(warnings(OutcomeClass::SyntaxError, &[]).is_empty());
+/// ```
+pub fn warnings(status: OutcomeClass, plan: &[String]) -> Vec<String> {
+    if status == OutcomeClass::Success && plan.is_empty() {
+        vec![
+            "the goal already holds in Z's initial state, so the plan is empty; if the task \
+              asks for a change, the translation has put goal facts into the initial state"
+                .to_string(),
+        ]
+    } else {
+        Vec::new()
+    }
 }
 
 /// Why a planner report is not a plan, in words for the model and the user.
@@ -174,7 +200,6 @@ pub fn solve_text_with(
         status,
         error_class: translation.failure.as_ref().map(|f| f.class),
         error: translation.failure.clone(),
-        plan,
         z: translation.z.as_ref().map(|z| z.to_string()),
         tokens: Tokens {
             prompt: translation.prompt_tokens(),
@@ -187,6 +212,8 @@ pub fn solve_text_with(
             total_s: started.elapsed().as_secs_f64(),
         },
         repair_rounds: translation.attempts.len().saturating_sub(1),
+        warnings: warnings(status, &plan),
+        plan,
         translation,
         planner: last,
     })
