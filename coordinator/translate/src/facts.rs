@@ -112,6 +112,21 @@ mod tests {
     use plahx_domains::generate::candidate;
     use plahx_domains::Domain;
 
+    /// The generated tasks among the first 20 candidates of `d` (seed 7): Z's text and its
+    /// checked task.
+    fn generated(d: Domain) -> Vec<(String, LiftedTask)> {
+        (0..20)
+            .filter_map(|k| candidate(d, 7, k).unwrap())
+            .map(|inst| {
+                let z = inst.abstraction.to_string();
+                let task = abstraction::check(d.model(), &SourceFile::new("z", &z))
+                    .unwrap()
+                    .0;
+                (z, task)
+            })
+            .collect()
+    }
+
     /// For generated tasks of every paper domain: the short Z is no longer, it checks, and
     /// completing it gives back exactly the full initial state.
     #[test]
@@ -119,14 +134,7 @@ mod tests {
         let mut shortened = 0;
         for d in Domain::ALL {
             let fc = FactCompletion::new(d.model());
-            for k in 0..20 {
-                let Some(inst) = candidate(d, 7, k).unwrap() else {
-                    continue;
-                };
-                let z = inst.abstraction.to_string();
-                let task = abstraction::check(d.model(), &SourceFile::new("z", &z))
-                    .unwrap()
-                    .0;
+            for (k, (z, task)) in generated(d).into_iter().enumerate() {
                 let short_text = fc.omit_text(d.model(), &z);
                 assert!(short_text.len() <= z.len(), "{d}: {short_text}");
                 let mut short = abstraction::check(d.model(), &SourceFile::new("s", &short_text))
@@ -152,14 +160,7 @@ mod tests {
         let d = Domain::Grippers;
         let fc = FactCompletion::new(d.model());
         let mut shortened = 0;
-        for k in 0..20 {
-            let Some(inst) = candidate(d, 7, k).unwrap() else {
-                continue;
-            };
-            let z = inst.abstraction.to_string();
-            let task = abstraction::check(d.model(), &SourceFile::new("z", &z))
-                .unwrap()
-                .0;
+        for (k, (z, task)) in generated(d).into_iter().enumerate() {
             let names =
                 |t: &LiftedTask| -> Vec<String> { t.init.iter().map(|a| t.atom_name(a)).collect() };
             if !names(&task).contains(&"(handempty)".to_string()) {

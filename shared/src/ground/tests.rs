@@ -213,6 +213,17 @@ fn optimal_length(task: &GroundTask) -> Option<u32> {
         .min()
 }
 
+/// The first named group holding `fact`.
+fn group_with<'a>(
+    groups: &'a [(GroupKind, Vec<String>)],
+    fact: &str,
+) -> &'a (GroupKind, Vec<String>) {
+    groups
+        .iter()
+        .find(|(_, v)| v.iter().any(|f| f == fact))
+        .unwrap_or_else(|| panic!("no group holds {fact}"))
+}
+
 /// Checks the pruned grounding's claims against an exhaustive search of the unpruned one.
 fn check_sound(domain: &str, problem: &str) -> (GroundTask, GroundTask) {
     let task = lifted(domain, problem);
@@ -373,10 +384,7 @@ fn an_item_in_three_kinds_of_place_is_one_invariant() {
         .expect("the item's place");
     assert!(place.count_preserving);
     let groups = pruned.mutex_groups.named(&pruned);
-    let box_place = groups
-        .iter()
-        .find(|(_, v)| v.contains(&"(blocking box d r2)".to_string()))
-        .expect("the box's place group");
+    let box_place = group_with(&groups, "(blocking box d r2)");
     assert_eq!(box_place.0, GroupKind::ExactlyOne);
     assert!(box_place.1.contains(&"(holding box)".to_string()));
     assert!(box_place.1.contains(&"(at box r1)".to_string()));
@@ -448,10 +456,7 @@ fn a_delete_cancelled_by_an_add_does_not_balance() {
 fn an_action_that_destroys_makes_a_group_at_most_one() {
     let (_, pruned) = check_sound(HAND, HAND2);
     let groups = pruned.mutex_groups.named(&pruned);
-    let hand = groups
-        .iter()
-        .find(|(_, v)| v.contains(&"(empty)".to_string()))
-        .expect("the hand group");
+    let hand = group_with(&groups, "(empty)");
     assert_eq!(hand.0, GroupKind::AtMostOne);
     assert!(!groups
         .iter()
