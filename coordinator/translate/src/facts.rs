@@ -13,6 +13,7 @@
 //! - [`FactCompletion::omit`] drops, greedily, every initial atom that completion restores, so
 //!   the demonstrations show the model the short Z it may write.
 
+use crate::demos::Demonstration;
 use plahx_core::abstraction::{self, Abstraction};
 use plahx_core::ground::completion::open_instances;
 use plahx_core::ground::invariants::{synthesize, Invariant, DEFAULT_CANDIDATE_LIMIT};
@@ -96,13 +97,35 @@ impl FactCompletion {
         short
     }
 
-    /// The text of a checked Z with the determined facts left out (a demonstration's z_i).
-    /// A Z that does not check is returned unchanged.
-    pub fn omit_text(&self, domain: &DomainModel, z: &str) -> String {
-        match abstraction::check(domain, &SourceFile::new("demonstration", z)) {
-            Ok((task, _)) => Abstraction::from_task(&self.omit(&task)).to_string(),
-            Err(_) => z.to_string(),
-        }
+    /// The text of a checked Z with the determined facts left out (a demonstration's z_i), or
+    /// `None` when it has none to leave out or does not check.
+    pub fn omit_text(&self, domain: &DomainModel, z: &str) -> Option<String> {
+        let (task, _) = abstraction::check(domain, &SourceFile::new("demonstration", z)).ok()?;
+        let short = self.omit(&task);
+        (short.init.len() < task.init.len()).then(|| Abstraction::from_task(&short).to_string())
+    }
+
+    /// The demonstrations with their determined facts left out, or `None` when none has one
+    /// (the invariants settle nothing in this domain's demonstrations). The prompt then stays
+    /// the plain one: telling the model it may leave facts out costs tokens and, with no
+    /// demonstration doing so, teaches nothing.
+    pub fn shorten(
+        &self,
+        domain: &DomainModel,
+        shots: &[Demonstration],
+    ) -> Option<Vec<Demonstration>> {
+        let short: Vec<Option<String>> =
+            shots.iter().map(|d| self.omit_text(domain, &d.z)).collect();
+        short.iter().any(Option::is_some).then(|| {
+            shots
+                .iter()
+                .zip(short)
+                .map(|(d, z)| Demonstration {
+                    z: z.unwrap_or_else(|| d.z.clone()),
+                    ..d.clone()
+                })
+                .collect()
+        })
     }
 }
 
@@ -135,7 +158,7 @@ mod tests {
         for d in Domain::ALL {
             let fc = FactCompletion::new(d.model());
             for (k, (z, task)) in generated(d).into_iter().enumerate() {
-                let short_text = fc.omit_text(d.model(), &z);
+                let short_text = fc.omit_text(d.model(), &z).unwrap_or_else(|| z.clone());
                 assert!(short_text.len() <= z.len(), "{d}: {short_text}");
                 let mut short = abstraction::check(d.model(), &SourceFile::new("s", &short_text))
                     .unwrap()
@@ -176,6 +199,26 @@ mod tests {
             shortened += 1;
         }
         assert!(shortened > 0, "no generated task starts with an empty hand");
+    }
+
+    /// The demonstrations change, and the prompt gets its licence, only where a fact is
+    /// settled: in Blocks, not in Rearrangement (a block's place is the table or one of
+    /// several bowls).
+    #[test]
+    fn only_domains_with_settled_facts_shorten_their_demonstrations() {
+        for (d, settles) in [(Domain::Blocks, true), (Domain::Rearrangement, false)] {
+            let target = crate::TargetDomain::builtin(d);
+            let shots = crate::demos::train_split(&target, 6, &Default::default()).unwrap();
+            let short = FactCompletion::new(d.model()).shorten(d.model(), &shots);
+            assert_eq!(short.is_some(), settles, "{d}");
+            if let Some(short) = short {
+                assert_eq!(short.len(), shots.len());
+                assert!(short
+                    .iter()
+                    .zip(&shots)
+                    .all(|(s, o)| s.z.len() <= o.z.len()));
+            }
+        }
     }
 
     /// A complete state gains nothing.

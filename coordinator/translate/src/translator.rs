@@ -495,23 +495,13 @@ impl Translator {
         let shots = &shots[..shots.len().min(self.config.shots)];
         let fewer = req.fewer_facts.unwrap_or(self.config.complete_facts);
         let completion = fewer.then(|| FactCompletion::new(&req.domain.model));
-        let short_shots: Vec<Demonstration>;
-        let shots = match &completion {
-            Some(fc) => {
-                short_shots = shots
-                    .iter()
-                    .map(|d| Demonstration {
-                        z: fc.omit_text(&req.domain.model, &d.z),
-                        ..d.clone()
-                    })
-                    .collect();
-                &short_shots[..]
-            }
-            None => shots,
-        };
+        let short_shots = completion
+            .as_ref()
+            .and_then(|fc| fc.shorten(&req.domain.model, shots));
+        let shots = short_shots.as_deref().unwrap_or(shots);
         let text = req.text.trim();
         let grammar = self.grammar_for(req.domain, shots, text, req.grammar);
-        let mut prompt = abstraction_prompt_with(req.domain, shots, text, fewer);
+        let mut prompt = abstraction_prompt_with(req.domain, shots, text, short_shots.is_some());
         let mut attempts = Vec::new();
         let mut result = None;
         for round in 0..=self.config.repair {
