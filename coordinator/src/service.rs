@@ -260,11 +260,7 @@ impl Jobs for JobsService {
             r.job_id
         };
         let (tx, rx) = mpsc::unbounded_channel();
-        if let Some(done) = self
-            .shared
-            .journal()
-            .and_then(|j| j.finished(&job).cloned())
-        {
+        if let Some(done) = self.shared.finished(&job) {
             tracing::info!(%job, "finished before (state directory): returning the journaled result");
             let _ = tx.send(final_event(&job, &done));
             return Ok(Response::new(Box::pin(UnboundedReceiverStream::new(rx))));

@@ -279,7 +279,7 @@ impl ClusterPlanner<'_> {
 
     /// The plan job's outcome: the journaled one of a job finished before, else a new run.
     fn outcome(&self, job: &str, spec: v1::JobSpec) -> JobOutcome {
-        if let Some(done) = self.shared.journal().and_then(|j| j.finished(job).cloned()) {
+        if let Some(done) = self.shared.finished(job) {
             return done;
         }
         *lock(&self.control.plan_job) = Some(job.to_string());

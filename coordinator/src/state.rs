@@ -129,6 +129,11 @@ impl Shared {
         self.journal.as_ref().map(lock)
     }
 
+    /// The journaled outcome of job `id`, if it finished before (this life or an earlier one).
+    pub fn finished(&self, id: &str) -> Option<crate::journal::JobOutcome> {
+        self.journal().and_then(|j| j.finished(id).cloned())
+    }
+
     /// Queues a job, or attaches to the one with this id; the receiver sees its outcome.
     pub fn submit(
         &self,

@@ -32,29 +32,16 @@ pub enum ClusterError {
 impl ClusterError {
     /// Prints the error and gives the exit code of its class.
     pub fn report(self) -> Exit {
-        match self {
+        let (line, exit) = match self {
             // A rendered diagnostic (file, line, column) says `error:` itself.
-            ClusterError::Input(e) if e.starts_with("error") => {
-                eprintln!("{e}");
-                Exit::InputError
-            }
-            ClusterError::Input(e) => {
-                eprintln!("error: {e}");
-                Exit::InputError
-            }
-            ClusterError::Resource(e) => {
-                eprintln!("error: cluster: {e}");
-                Exit::Failure
-            }
-            ClusterError::Cancelled(e) => {
-                eprintln!("{e}");
-                Exit::Interrupted
-            }
-            ClusterError::Internal(e) => {
-                eprintln!("internal error: {e}");
-                Exit::Failure
-            }
-        }
+            ClusterError::Input(e) if e.starts_with("error") => (e, Exit::InputError),
+            ClusterError::Input(e) => (format!("error: {e}"), Exit::InputError),
+            ClusterError::Resource(e) => (format!("error: cluster: {e}"), Exit::Failure),
+            ClusterError::Cancelled(e) => (e, Exit::Interrupted),
+            ClusterError::Internal(e) => (format!("internal error: {e}"), Exit::Failure),
+        };
+        eprintln!("{line}");
+        exit
     }
 }
 
@@ -67,16 +54,17 @@ fn classify(class: &str, message: String) -> ClusterError {
     }
 }
 
+/// The error of a refused call (before any event): its class, and the status code in words.
+fn call_error(s: tonic::Status) -> ClusterError {
+    classify(plahx_proto::grpc::error_class(s.code()), status_message(&s))
+}
+
+type Client = JobsClient<
+    tonic::service::interceptor::InterceptedService<tonic::transport::Channel, AttachToken>,
+>;
+
 /// A Jobs client for `url` with the token.
-pub async fn jobs_client(
-    url: &str,
-    token: Option<Token>,
-) -> Result<
-    JobsClient<
-        tonic::service::interceptor::InterceptedService<tonic::transport::Channel, AttachToken>,
-    >,
-    String,
-> {
+pub async fn jobs_client(url: &str, token: Option<Token>) -> Result<Client, String> {
     let channel = connect(url).await.map_err(|e| e.to_string())?;
     Ok(
         JobsClient::with_interceptor(channel, AttachToken::new(token.as_ref()))
@@ -125,7 +113,7 @@ pub fn submit_as(
                 detach: false,
             })
             .await
-            .map_err(|s| classify(plahx_proto::grpc::error_class(s.code()), status_message(&s)))?
+            .map_err(call_error)?
             .into_inner();
         follow(&mut client, stream, &cancel).await
     })?;
@@ -149,15 +137,11 @@ pub fn solve(
         let stream = client
             .solve(v1::SolveRequest { spec: Some(spec) })
             .await
-            .map_err(|s| classify(plahx_proto::grpc::error_class(s.code()), status_message(&s)))?
+            .map_err(call_error)?
             .into_inner();
         follow(&mut client, stream, &cancel).await
     })
 }
-
-type Client = JobsClient<
-    tonic::service::interceptor::InterceptedService<tonic::transport::Channel, AttachToken>,
->;
 
 /// Follows a job's (or solve's) event stream to its result, logging the events; the first
 /// Ctrl-C (`cancel`) sends `Cancel` and keeps waiting for the (cancelled) result.

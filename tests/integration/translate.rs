@@ -54,6 +54,16 @@ fn model_turn() -> std::sync::MutexGuard<'static, ()> {
     TURN.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// The action strings of a JSON report's `plan`.
+fn plan_of(report: &serde_json::Value) -> Vec<&str> {
+    report["plan"]
+        .as_array()
+        .expect("plan")
+        .iter()
+        .map(|a| a.as_str().expect("action string"))
+        .collect()
+}
+
 /// Checks `report`'s plan with `plahx validate` on the ground-truth problem of `inst`.
 pub(crate) fn valid_on_ground_truth(
     d: Domain,
@@ -61,12 +71,7 @@ pub(crate) fn valid_on_ground_truth(
     report: &serde_json::Value,
     dir: &Path,
 ) {
-    let plan: Vec<&str> = report["plan"]
-        .as_array()
-        .expect("plan")
-        .iter()
-        .map(|a| a.as_str().expect("action string"))
-        .collect();
+    let plan = plan_of(report);
     assert!(!plan.is_empty(), "{d}: {report}");
     let domain = common::write(dir, &format!("{d}-domain.pddl"), d.pddl());
     let problem = common::write(dir, &format!("{d}-problem.pddl"), &inst.problem);
@@ -135,12 +140,7 @@ fn oracle_translates_and_solves_every_paper_domain_with_a_validated_plan() {
         let r = json(&o);
         assert_eq!(r["status"], "success", "{d}: {r}");
         assert!(r["error_class"].is_null(), "{d}: {r}");
-        let plan: Vec<&str> = r["plan"]
-            .as_array()
-            .expect("plan")
-            .iter()
-            .map(|a| a.as_str().expect("action string"))
-            .collect();
+        let plan = plan_of(&r);
         assert!(!plan.is_empty(), "{d}: {r}");
         assert!(
             plan.len() >= inst.measures.optimal_length,
